@@ -1,0 +1,52 @@
+//! `cargo run --release -p raystage-bvh --example bench_rays -- MESH.obj RAYS.bin
+//! [--threads N] [--repeat R] [--hits OUT.bin]`: build time, bytes/triangle, Mrays/s.
+
+use raystage_bvh::{bench, rayfile};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let (mut pos, mut threads, mut repeat, mut hits_out) = (Vec::new(), 1usize, 5usize, None);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--threads" => threads = args.next().ok_or("--threads N")?.parse()?,
+            "--repeat" => repeat = args.next().ok_or("--repeat R")?.parse()?,
+            "--hits" => hits_out = Some(args.next().ok_or("--hits OUT.bin")?),
+            _ => pos.push(a),
+        }
+    }
+    let [mesh, rays] = pos.as_slice() else {
+        return Err(
+            "usage: bench_rays MESH.obj RAYS.bin [--threads N] [--repeat R] [--hits OUT.bin]"
+                .into(),
+        );
+    };
+    let (v, f) = bench::load_obj(mesh)?;
+    let rays = rayfile::read_rays(rays)?;
+    let r = bench::bench_rays(&v, &f, &rays, threads, repeat)?;
+    let s = &r.stats;
+    println!(
+        "ours: {} triangles ({} skipped); build {:.2} ms (median of {}); {} nodes, {} leaves, depth {}, SAH {:.1}; {:.1} bytes/triangle",
+        s.triangles,
+        s.skipped_triangles,
+        1e3 * r.build_seconds,
+        r.build_runs.len(),
+        s.nodes,
+        s.leaves,
+        s.max_depth,
+        s.sah_cost,
+        s.bytes_per_triangle
+    );
+    let runs: Vec<String> = r.cast_runs.iter().map(|t| format!("{:.4}", t)).collect();
+    println!(
+        "ours: {} rays, {} thread(s): {:.2} Mrays/s (median; runs {} s), hit {:.1}%",
+        rays.len(),
+        threads,
+        r.mrays_per_sec,
+        runs.join(" "),
+        100.0 * r.hit_fraction
+    );
+    if let Some(p) = hits_out {
+        rayfile::write_hits(&p, &r.hits)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,174 @@
+//! The ray-casting benchmark driver (`raystage bench-rays`, `examples/bench_rays.rs`)
+//! and a minimal OBJ reader for the crate's own tools and benches.
+
+use std::io::{self, BufRead, BufReader};
+use std::path::Path;
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::node::{BuildError, TriangleBvh};
+use crate::ray::Ray;
+use crate::rayfile::HitRecord;
+use crate::stats::BvhStats;
+
+/// Rays per parallel work item: large enough to amortise scheduling, small
+/// enough to balance two threads. The output order never depends on it.
+pub const CHUNK: usize = 4096;
+
+/// Reads positions and triangles from an OBJ file: `v` and `f` lines only;
+/// polygons become fans (v0, vi, vi+1), matching `raybench.py`'s triangle
+/// numbering. Negative (relative) indices are supported.
+pub fn load_obj(path: impl AsRef<Path>) -> io::Result<(Vec<Vec3>, Vec<[u32; 3]>)> {
+    let r = BufReader::with_capacity(1 << 20, std::fs::File::open(path)?);
+    let bad = |line: usize, what: &str| {
+        io::Error::new(io::ErrorKind::InvalidData, format!("line {line}: {what}"))
+    };
+    let mut v = Vec::new();
+    let mut f = Vec::new();
+    let mut poly = Vec::new();
+    for (ln, line) in r.lines().enumerate() {
+        let line = line?;
+        let mut it = line.split_ascii_whitespace();
+        match it.next() {
+            Some("v") => {
+                let mut p = [0.0f32; 3];
+                for c in &mut p {
+                    *c = it
+                        .next()
+                        .and_then(|s| s.parse().ok())
+                        .ok_or_else(|| bad(ln + 1, "bad vertex"))?;
+                }
+                v.push(Vec3::from_array(p));
+            }
+            Some("f") => {
+                poly.clear();
+                for tok in it {
+                    let i: i64 = tok
+                        .split('/')
+                        .next()
+                        .and_then(|s| s.parse().ok())
+                        .ok_or_else(|| bad(ln + 1, "bad face index"))?;
+                    let i = if i > 0 { i - 1 } else { v.len() as i64 + i };
+                    if i < 0 || i > u32::MAX as i64 {
+                        return Err(bad(ln + 1, "face index out of range"));
+                    }
+                    poly.push(i as u32);
+                }
+                for k in 1..poly.len().saturating_sub(1) {
+                    f.push([poly[0], poly[k], poly[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok((v, f))
+}
+
+/// Closest hits of all rays (t in (0, inf)) in input order, on the current rayon pool.
+#[must_use]
+pub fn cast_rays(bvh: &TriangleBvh, rays: &[Ray]) -> Vec<HitRecord> {
+    let mut hits = vec![HitRecord::MISS; rays.len()];
+    hits.par_chunks_mut(CHUNK)
+        .zip(rays.par_chunks(CHUNK))
+        .for_each(|(out, rays)| {
+            for (h, r) in out.iter_mut().zip(rays) {
+                if let Some(hit) = bvh.intersect(r, f32::INFINITY) {
+                    *h = HitRecord {
+                        prim: hit.prim as i32,
+                        t: hit.t,
+                    };
+                }
+            }
+        });
+    hits
+}
+
+/// Result of [`bench_rays`].
+#[derive(Clone, Debug)]
+pub struct BenchReport {
+    /// Median build time over the repeats, seconds.
+    pub build_seconds: f64,
+    /// All build times, seconds.
+    pub build_runs: Vec<f64>,
+    /// Structure statistics (bytes, depth, SAH cost, ...).
+    pub stats: BvhStats,
+    /// Median throughput over the repeats, millions of rays per second.
+    pub mrays_per_sec: f64,
+    /// Wall time of each casting run, seconds.
+    pub cast_runs: Vec<f64>,
+    /// Fraction of rays that hit.
+    pub hit_fraction: f64,
+    /// Hits in ray order (from the last run).
+    pub hits: Vec<HitRecord>,
+}
+
+/// Why [`bench_rays`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// The BVH build failed.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// The thread pool could not be created.
+    #[error("thread pool: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        f64::NAN
+    } else {
+        s[s.len() / 2]
+    }
+}
+
+/// Builds a [`TriangleBvh`] and casts every ray, each `repeats` times (at least
+/// once), on a rayon pool of `threads` threads (0 = rayon's default), and
+/// reports median build time, bytes per triangle and median Mrays/s.
+pub fn bench_rays(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    rays: &[Ray],
+    threads: usize,
+    repeats: usize,
+) -> Result<BenchReport, BenchError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    pool.install(|| {
+        let repeats = repeats.max(1);
+        let mut build_runs = Vec::with_capacity(repeats);
+        let mut bvh = None;
+        for _ in 0..repeats {
+            let t0 = Instant::now();
+            let b = TriangleBvh::build(positions, triangles)?;
+            build_runs.push(t0.elapsed().as_secs_f64());
+            bvh = Some(b);
+        }
+        let bvh = bvh.expect("repeats >= 1");
+        let mut cast_runs = Vec::with_capacity(repeats);
+        let mut hits = Vec::new();
+        for _ in 0..repeats {
+            let t0 = Instant::now();
+            hits = cast_rays(&bvh, rays);
+            cast_runs.push(t0.elapsed().as_secs_f64());
+        }
+        let hit_count = hits.iter().filter(|h| h.prim >= 0).count();
+        Ok(BenchReport {
+            build_seconds: median(&build_runs),
+            build_runs,
+            stats: bvh.stats(),
+            mrays_per_sec: rays.len() as f64 / median(&cast_runs) / 1e6,
+            cast_runs,
+            hit_fraction: if rays.is_empty() {
+                0.0
+            } else {
+                hit_count as f64 / rays.len() as f64
+            },
+            hits,
+        })
+    })
+}

@@ -1,0 +1,217 @@
+//! The triangle BVH's memory layout: 4-wide nodes with SoA child boxes
+//! (128 bytes, two cache lines) and triangles copied into leaf order.
+
+use glam::Vec3;
+
+use crate::aabb::Aabb;
+use crate::build::{BinaryTree, BuildParams, build_binary};
+use crate::stats::BvhStats;
+use crate::triangle::{LAST_IN_LEAF, TriRecord, triangle_is_valid};
+
+/// Set in [`Node4::child`] for a leaf: the low 31 bits index the first
+/// [`TriRecord`]; the leaf runs to the record flagged [`LAST_IN_LEAF`].
+pub(crate) const LEAF_BIT: u32 = 1 << 31;
+
+/// A 4-wide node. `b` holds the children's boxes as
+/// `[min_x, max_x, min_y, max_y, min_z, max_z]`, one lane per child, so a
+/// ray's near plane on axis `a` is `b[2a + sign]` without a branch. Unused lanes
+/// hold the empty box (min = +inf, max = −inf), which no valid ray can hit.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Node4 {
+    pub b: [[f32; 4]; 6],
+    pub child: [u32; 4],
+}
+
+const EMPTY_NODE: Node4 = Node4 {
+    b: [
+        [f32::INFINITY; 4],
+        [f32::NEG_INFINITY; 4],
+        [f32::INFINITY; 4],
+        [f32::NEG_INFINITY; 4],
+        [f32::INFINITY; 4],
+        [f32::NEG_INFINITY; 4],
+    ],
+    child: [LEAF_BIT; 4],
+};
+
+impl Node4 {
+    fn set(&mut self, lane: usize, bx: &Aabb, child: u32) {
+        self.b[0][lane] = bx.min.x;
+        self.b[1][lane] = bx.max.x;
+        self.b[2][lane] = bx.min.y;
+        self.b[3][lane] = bx.max.y;
+        self.b[4][lane] = bx.min.z;
+        self.b[5][lane] = bx.max.z;
+        self.child[lane] = child;
+    }
+
+    /// The box of one lane.
+    pub(crate) fn lane_box(&self, lane: usize) -> Aabb {
+        Aabb::new(
+            Vec3::new(self.b[0][lane], self.b[2][lane], self.b[4][lane]),
+            Vec3::new(self.b[1][lane], self.b[3][lane], self.b[5][lane]),
+        )
+    }
+}
+
+/// Why a build failed.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum BuildError {
+    /// More triangles than the layout can index (2^31 − 1).
+    #[error("{0} triangles exceed the limit of 2^31 - 1")]
+    TooManyTriangles(usize),
+}
+
+/// A BVH over an indexed triangle mesh (f32, object space). See the crate docs
+/// for the conventions; build with [`TriangleBvh::build`].
+#[derive(Clone, Debug)]
+pub struct TriangleBvh {
+    /// Root at 0; empty when no triangle is valid.
+    pub(crate) nodes: Vec<Node4>,
+    pub(crate) tris: Vec<TriRecord>,
+    pub(crate) bounds: Aabb,
+    /// Input triangles dropped by the validity filter.
+    pub(crate) skipped: usize,
+}
+
+/// Largest leaf the builder makes (bounded even for a million copies of one triangle).
+pub(crate) const MAX_LEAF: usize = 8;
+
+impl TriangleBvh {
+    /// Builds a BVH4 by binned SAH over `triangles` (indices into `positions`).
+    ///
+    /// Triangles with an out-of-range index, a coordinate that is not finite or
+    /// not below 1.844e18 in magnitude, or zero area are skipped (they can never
+    /// be hit by the watertight test); [`BvhStats::skipped_triangles`] counts them.
+    /// Hits report the index into `triangles`.
+    pub fn build(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<TriangleBvh, BuildError> {
+        if triangles.len() >= LEAF_BIT as usize {
+            return Err(BuildError::TooManyTriangles(triangles.len()));
+        }
+        use rayon::prelude::*;
+        let nv = positions.len();
+        // Per-triangle box and centroid; invalid triangles get an empty box.
+        let (boxes, centroids): (Vec<Aabb>, Vec<Vec3>) = triangles
+            .par_iter()
+            .map(|t| {
+                if t.iter().any(|&i| i as usize >= nv) {
+                    return (Aabb::EMPTY, Vec3::ZERO);
+                }
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                if !triangle_is_valid(a, b, c) {
+                    return (Aabb::EMPTY, Vec3::ZERO);
+                }
+                let bx = Aabb::from_point(a).grow(b).grow(c);
+                (bx, bx.center())
+            })
+            .unzip();
+        let prims: Vec<u32> = (0..triangles.len() as u32)
+            .filter(|&i| !boxes[i as usize].is_empty())
+            .collect();
+        let skipped = triangles.len() - prims.len();
+        let tree = build_binary(
+            &boxes,
+            &centroids,
+            prims,
+            BuildParams {
+                max_leaf: MAX_LEAF,
+                trav_cost: 1.0,
+            },
+        );
+        let mut bvh = TriangleBvh {
+            nodes: Vec::with_capacity(tree.nodes.len() / 2 + 1),
+            tris: Vec::with_capacity(tree.order.len()),
+            bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
+            skipped,
+        };
+        if !tree.nodes.is_empty() {
+            let src = |i: u32| -> [[f32; 3]; 3] {
+                triangles[i as usize].map(|v| positions[v as usize].to_array())
+            };
+            bvh.nodes.push(EMPTY_NODE);
+            if tree.nodes[0].leaf {
+                let c = bvh.emit_leaf(&tree, 0, &src);
+                bvh.nodes[0].set(0, &tree.nodes[0].bounds, c);
+            } else {
+                bvh.collapse(&tree, 0, 0, &src);
+            }
+        }
+        Ok(bvh)
+    }
+
+    fn emit_leaf(&mut self, tree: &BinaryTree, n: u32, src: &impl Fn(u32) -> [[f32; 3]; 3]) -> u32 {
+        let node = &tree.nodes[n as usize];
+        let first = self.tris.len() as u32;
+        let range = node.a as usize..(node.a + node.b) as usize;
+        for (k, &prim) in tree.order[range].iter().enumerate() {
+            let last = k + 1 == node.b as usize;
+            self.tris.push(TriRecord {
+                p: src(prim),
+                prim: prim | if last { LAST_IN_LEAF } else { 0 },
+            });
+        }
+        LEAF_BIT | first
+    }
+
+    /// Fills `self.nodes[out]` from binary inner node `n`: opens the largest
+    /// inner grandchildren until four children are gathered.
+    fn collapse(
+        &mut self,
+        tree: &BinaryTree,
+        n: u32,
+        out: usize,
+        src: &impl Fn(u32) -> [[f32; 3]; 3],
+    ) {
+        let node = &tree.nodes[n as usize];
+        debug_assert!(!node.leaf);
+        let mut kids = [node.a, node.b, 0, 0];
+        let mut k = 2;
+        while k < 4 {
+            let mut best = None;
+            let mut best_area = -1.0;
+            for (i, &c) in kids[..k].iter().enumerate() {
+                let cn = &tree.nodes[c as usize];
+                if !cn.leaf && cn.bounds.area() > best_area {
+                    best_area = cn.bounds.area();
+                    best = Some(i);
+                }
+            }
+            let Some(i) = best else { break };
+            let cn = tree.nodes[kids[i] as usize];
+            kids[i] = cn.a;
+            kids[k] = cn.b;
+            k += 1;
+        }
+        for (lane, &c) in kids[..k].iter().enumerate() {
+            let cn = tree.nodes[c as usize];
+            let child = if cn.leaf {
+                self.emit_leaf(tree, c, src)
+            } else {
+                let idx = self.nodes.len();
+                self.nodes.push(EMPTY_NODE);
+                self.collapse(tree, c, idx, src);
+                idx as u32
+            };
+            self.nodes[out].set(lane, &cn.bounds, child);
+        }
+    }
+
+    /// Bounds of all valid triangles (empty if none).
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// Number of triangles stored (input minus skipped).
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Structure statistics (walks the tree; not for hot paths).
+    #[must_use]
+    pub fn stats(&self) -> BvhStats {
+        crate::stats::compute(self)
+    }
+}
