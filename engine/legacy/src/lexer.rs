@@ -34,10 +34,19 @@ pub(crate) fn check_text<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, Le
             d.with_help("scene files are plain UTF-8 (or ASCII) text"),
         ])
     };
-    if let Some(nul) = bytes.iter().position(|&b| b == 0) {
-        return Err(bad(nul, "NUL byte"));
+    // Report whichever problem comes first in the file.
+    let nul = bytes.iter().position(|&b| b == 0);
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) if nul.is_none_or(|n| e.valid_up_to() < n) => {
+            return Err(bad(e.valid_up_to(), "invalid UTF-8"));
+        }
+        Err(_) => "",
+    };
+    match nul {
+        Some(n) => Err(bad(n, "NUL byte")),
+        None => Ok(text),
     }
-    std::str::from_utf8(bytes).map_err(|e| bad(e.valid_up_to(), "invalid UTF-8"))
 }
 
 /// Splits text into `(line number, line without terminator)`; `\r\n` and `\n` both end a line.

@@ -761,6 +761,8 @@ impl<'s> Parser<'s> {
             Cmd::Origin => o.origin = v,
             Cmd::Normal => {
                 if v == [0.0; 3] {
+                    // Counts as given, so the object is not reported again as lacking one.
+                    st.normal_set = true;
                     out.push(src.diag(
                         Severity::Error,
                         whole.0,
@@ -774,6 +776,7 @@ impl<'s> Parser<'s> {
             }
             Cmd::Radius => {
                 let r = v[0];
+                st.radius_set = true;
                 if r < 0.0 || (r == 0.0 && kind == ObjectKind::Sphere) {
                     let need = if kind == ObjectKind::Sphere {
                         "> 0"
@@ -790,7 +793,6 @@ impl<'s> Parser<'s> {
                     ));
                 } else {
                     o.radius = r;
-                    st.radius_set = true;
                 }
             }
             Cmd::Vert => {
@@ -1040,6 +1042,8 @@ impl<'s> Parser<'s> {
             );
             self.warnings.push(d);
         }
+        // End-of-object checks ran late: restore file order (stable, so ties keep their order).
+        self.errors.sort_by_key(|d| d.location.line);
         let (Some(resolution), Some(focus), true) =
             (self.resolution, self.focus, self.errors.is_empty())
         else {
