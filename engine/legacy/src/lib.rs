@@ -6,6 +6,20 @@
 //! and 7 and parses everything the renderer (section 4) needs. It renders nothing and depends
 //! on no other engine crate.
 //!
+//! Decisions where the spec leaves a choice:
+//! - Errors are collected (up to 50, in line order) into [`LegacyError::Parse`]; a missing
+//!   `image:`/`obj:` file ([`LegacyError::MissingFile`]) or a broken mesh stops at once.
+//! - Numbers: Rust float syntax (`.5`, `-.5e1`, `1e4`, leading `+`), finite, magnitude
+//!   <= 1e18. Integers: plain digits only (`2.0`, `1e2` and negatives are rejected).
+//!   `soft-shadows:`/`occlusion:` take exactly 0 or 1.
+//! - A plane needs a non-zero `normal:`, a sphere a `radius:` > 0; a zero-area triangle or
+//!   poly is an **error**, a non-planar poly a warning.
+//! - `texture`, `texture-scale`, `color2`, `reflection`, `image`, `opacity`, `refraction`
+//!   warn "has no effect" on lights; `color`, `color3`, `intensity` apply to every kind.
+//! - `obj:` does not end the current object; the mesh keeps its file coordinates and
+//!   [`ObjImport::negate_z`] tells the caller to flip z.
+//! - Warnings are capped at 200 (plus one "N more warnings" line).
+//!
 //! ```
 //! use raystage_legacy::{parse_str, SourceInfo, Item};
 //! let scene = parse_str(
@@ -16,6 +30,9 @@
 //! assert_eq!(scene.items.len(), 1);
 //! assert!(matches!(&scene.items[0], Item::Object(o) if o.radius == 1.0));
 //! ```
+
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod commands;
 mod diagnostic;
