@@ -1,0 +1,83 @@
+//! Robust floating point: error bounds instead of epsilons (pbrt-v4, `robustness.md` B.1/B.2).
+
+use glam::DVec3;
+
+/// Half the machine epsilon of `f64`: the relative error bound of one rounded operation.
+pub const MACH_EPS: f64 = f64::EPSILON * 0.5;
+
+/// `gamma(n) = n u / (1 - n u)`: bounds the relative error of `n` chained roundings.
+#[inline]
+#[must_use]
+pub const fn gamma(n: u32) -> f64 {
+    let ne = n as f64 * MACH_EPS;
+    ne / (1.0 - ne)
+}
+
+/// `a*b - c*d` without catastrophic cancellation (Kahan's algorithm with FMA).
+#[inline]
+#[must_use]
+pub fn difference_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let cd = c * d;
+    let err = (-c).mul_add(d, cd);
+    a.mul_add(b, -cd) + err
+}
+
+/// Moves a hit point `p` with per-axis error bound `p_err` off its surface (geometric normal
+/// `n`) to the side that `w` leaves towards, so that a ray spawned there cannot re-hit the
+/// surface it starts on. The offset is the error box's extent along `n`, rounded away.
+#[inline]
+#[must_use]
+pub fn offset_ray_origin(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DVec3 {
+    debug_assert!(p_err.cmpge(DVec3::ZERO).all(), "error bounds are non-negative");
+    let d = n.abs().dot(p_err);
+    let mut off = n * d;
+    if w.dot(n) < 0.0 {
+        off = -off;
+    }
+    let mut po = p + off;
+    for i in 0..3 {
+        if off[i] > 0.0 {
+            po[i] = po[i].next_up();
+        } else if off[i] < 0.0 {
+            po[i] = po[i].next_down();
+        }
+    }
+    po
+}
+
+/// Total order "less than" that treats NaN as larger than everything: NaN-safe closest-hit
+/// comparisons (a NaN distance never wins).
+#[inline]
+#[must_use]
+pub fn lt_nan_last(a: f64, b: f64) -> bool {
+    a < b || (!a.is_nan() && b.is_nan())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gamma_grows_with_n() {
+        assert!(gamma(1) > 0.0 && gamma(2) > gamma(1));
+        assert!((gamma(1) - MACH_EPS).abs() < 1e-30);
+    }
+
+    #[test]
+    fn difference_of_products_is_exact_where_naive_cancels() {
+        let a = 1.0 + f64::EPSILON;
+        let naive = a * a - 1.0;
+        let dop = difference_of_products(a, a, 1.0, 1.0);
+        assert!((dop - (2.0 * f64::EPSILON + f64::EPSILON * f64::EPSILON)).abs() < 1e-40);
+        assert!(naive != dop);
+    }
+
+    #[test]
+    fn offset_leaves_to_the_side_of_w() {
+        let p = DVec3::new(1.0, 2.0, 3.0);
+        let err = DVec3::splat(1e-12);
+        let n = DVec3::Z;
+        assert!(offset_ray_origin(p, err, n, DVec3::Z).z > 3.0);
+        assert!(offset_ray_origin(p, err, n, -DVec3::Z).z < 3.0);
+    }
+}

@@ -1,0 +1,40 @@
+//! The vocabulary every raystage crate shares: plain data, no ECS, testable alone.
+//!
+//! - geometry: [`Ray`], [`Aabb`], robust float helpers in [`float`];
+//! - what a shape reports: [`ShapeHit`] (cheap, per candidate) and [`SurfaceHit`] (full, once per
+//!   closest hit);
+//! - the plugin-facing traits [`ShapeSet`] and [`Texture`];
+//! - the engine's own components: [`Camera`], [`Light`], [`Surface`], [`Name`] and the
+//!   per-scene [`RenderSettings`];
+//! - deterministic random numbers keyed by (seed, pixel, sample, dimension): [`SampleStream`].
+
+pub mod aabb;
+pub mod camera;
+pub mod float;
+pub mod hit;
+pub mod light;
+pub mod name;
+pub mod ray;
+pub mod sampling;
+pub mod settings;
+pub mod shape;
+pub mod surface;
+pub mod texture;
+pub mod validate;
+
+pub use aabb::Aabb;
+pub use camera::{Camera, CameraBasis};
+pub use glam::{DVec2, DVec3};
+pub use hit::{ShapeHit, SurfaceHit, UvKind};
+pub use light::Light;
+pub use name::Name;
+pub use ray::Ray;
+pub use sampling::SampleStream;
+pub use settings::{Occlusion, RenderSettings, SampleMethod};
+pub use shape::{Shape, ShapeSet, ShapeTable};
+pub use surface::Surface;
+pub use texture::Texture;
+pub use validate::Validate;
+
+/// Linear RGB colour. Values outside [0, 1] are legal until output (the legacy sky leaves it).
+pub type Rgb = DVec3;

@@ -1,0 +1,45 @@
+//! Lights of the legacy model: points, or cubes sampled for soft shadows.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Light component. Lights are never seen, only sampled.
+///
+/// `radius` is the half-size of the **cube** that soft-shadow samples are drawn from (0: a
+/// point light). Lambert shading without distance falloff, scaled by `color * intensity`.
+///
+/// ```ron
+/// { "Light": (position: (0, -15, 15), radius: 1, color: (1, 1, 1), intensity: 0.9) }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Light {
+    /// Centre.
+    pub position: DVec3,
+    /// Half-size of the sampling cube; 0 for a point light.
+    #[serde(default)]
+    pub radius: f64,
+    /// Colour.
+    #[serde(default = "white")]
+    pub color: DVec3,
+    /// Multiplier.
+    #[serde(default = "one")]
+    pub intensity: f64,
+}
+
+fn white() -> DVec3 {
+    DVec3::ONE
+}
+fn one() -> f64 {
+    1.0
+}
+
+impl crate::Validate for Light {
+    fn validate(&self) -> Result<(), String> {
+        use crate::validate::{check_color, check_non_negative, check_point};
+        check_point("light position", self.position)?;
+        check_non_negative("light radius", self.radius)?;
+        check_color("light color", self.color)?;
+        check_non_negative("light intensity", self.intensity)
+    }
+}

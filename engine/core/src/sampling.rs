@@ -1,0 +1,86 @@
+//! Counter-based random numbers: every value is a pure function of
+//! (seed, pixel, sample, dimension), so images never depend on thread count or scheduling.
+
+/// MurmurHash3's 64-bit finaliser: a bijective mixer with full avalanche.
+#[inline]
+#[must_use]
+pub const fn mix64(mut x: u64) -> u64 {
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    x ^= x >> 33;
+    x
+}
+
+/// The random stream of one (seed, pixel, sample): dimension `k` is the `k`-th call to
+/// [`SampleStream::next_f64`]. Streams are independent of each other and of evaluation order.
+#[derive(Clone, Debug)]
+pub struct SampleStream {
+    key: u64,
+    dim: u64,
+}
+
+impl SampleStream {
+    /// The stream for `sample` of `pixel` (row-major index) under `seed`.
+    #[inline]
+    #[must_use]
+    pub fn new(seed: u64, pixel: u64, sample: u32) -> Self {
+        let key = mix64(seed ^ mix64(pixel.wrapping_add(0x9e37_79b9_7f4a_7c15)))
+            ^ mix64((sample as u64).wrapping_mul(0xd1b5_4a32_d192_ed03).wrapping_add(1));
+        Self { key: mix64(key), dim: 0 }
+    }
+
+    /// The same stream restarted at dimension `dim` (for purposes with fixed dimension slots).
+    #[inline]
+    #[must_use]
+    pub fn at_dimension(&self, dim: u64) -> Self {
+        Self { key: self.key, dim }
+    }
+
+    /// Next uniform number in [0, 1).
+    #[inline]
+    pub fn next_f64(&mut self) -> f64 {
+        let bits = mix64(self.key ^ self.dim.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        self.dim += 1;
+        (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Dimensions consumed so far.
+    #[must_use]
+    pub fn dimension(&self) -> u64 {
+        self.dim
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_are_in_unit_interval_and_reproducible() {
+        let mut a = SampleStream::new(7, 1234, 3);
+        let mut b = SampleStream::new(7, 1234, 3);
+        for _ in 0..1000 {
+            let x = a.next_f64();
+            assert!((0.0..1.0).contains(&x));
+            assert_eq!(x.to_bits(), b.next_f64().to_bits());
+        }
+    }
+
+    #[test]
+    fn streams_differ_and_mean_is_half() {
+        let mut sum = 0.0;
+        let n = 200_000;
+        for p in 0..n {
+            sum += SampleStream::new(1, p, 0).next_f64();
+        }
+        let mean = sum / n as f64;
+        // Standard error of the mean of U(0,1) over 2e5 draws is 6.5e-4: allow 5 sigma.
+        assert!((mean - 0.5).abs() < 3.3e-3, "mean {mean}");
+        assert_ne!(
+            SampleStream::new(1, 5, 0).next_f64(),
+            SampleStream::new(1, 5, 1).next_f64()
+        );
+    }
+}

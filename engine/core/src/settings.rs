@@ -1,0 +1,95 @@
+//! Per-scene render settings.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Where the N x N samples of a pixel go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum SampleMethod {
+    /// Regular grid starting at the pixel's top-left corner: `(x + i/N, y + j/N)`.
+    #[default]
+    Uniform,
+    /// N*N independent uniform positions in the pixel.
+    Random,
+}
+
+/// Ambient occlusion settings (legacy section 4.7).
+///
+/// ```ron
+/// occlusion: Some((samples: 25, radius: 1, method: Random))
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Occlusion {
+    /// Directions per hit.
+    pub samples: u32,
+    /// Distance at which a blocker stops darkening.
+    pub radius: f64,
+    /// `Random`: fresh directions per hit; `Uniform`: the same directions at every hit.
+    pub method: SampleMethod,
+}
+
+impl Default for Occlusion {
+    fn default() -> Self {
+        Self { samples: 25, radius: 1.0, method: SampleMethod::Random }
+    }
+}
+
+/// The `settings` block of a scene file.
+///
+/// ```ron
+/// settings: (width: 320, height: 240, levels: 256, supersample: 2, recursion: 1,
+///            ambient: (0.1, 0.1, 0.1), seed: 7, output: Some("out.png"))
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Output levels D per channel (256 = 8 bit; PPM maxval is D - 1).
+    pub levels: u32,
+    /// N: N x N samples per pixel.
+    pub supersample: u32,
+    /// Sample placement inside a pixel.
+    pub sample_method: SampleMethod,
+    /// Maximum reflection/refraction depth.
+    pub recursion: u32,
+    /// Added to every lit hit before the lights.
+    pub ambient: DVec3,
+    /// Sample cube lights for soft shadows (only where some light has a radius).
+    pub soft_shadows: bool,
+    /// Ambient occlusion, when present.
+    pub occlusion: Option<Occlusion>,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Output file (PPM or PNG by extension); the CLI's `-o` overrides it.
+    pub output: Option<String>,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            width: 320,
+            height: 240,
+            levels: 256,
+            supersample: 1,
+            sample_method: SampleMethod::Uniform,
+            recursion: 0,
+            ambient: DVec3::ZERO,
+            soft_shadows: false,
+            occlusion: None,
+            seed: 0,
+            output: None,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// Samples per pixel, `N * N` (at least 1).
+    #[must_use]
+    pub fn samples_per_pixel(&self) -> u32 {
+        self.supersample.max(1).saturating_mul(self.supersample.max(1))
+    }
+}

@@ -1,0 +1,104 @@
+//! The plugin-facing shape interface.
+//!
+//! A plugin implements [`Shape`] for one primitive (a sphere, a mesh instance); the engine keeps
+//! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
+//! ([`ShapeSet`]), never per primitive.
+
+use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
+
+/// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
+/// defaults.
+pub trait Shape: Send + Sync + 'static {
+    /// The closest hit with `0 < t < t_max`, if any. Must be NaN-safe: an invalid ray misses.
+    fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit>;
+
+    /// Full surface data for a hit that [`Shape::intersect`] returned for the same ray.
+    fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit;
+
+    /// World-space bounds, or `None` for unbounded shapes (infinite planes), which stay outside
+    /// any bounding volume hierarchy.
+    fn bounds(&self) -> Option<Aabb> {
+        None
+    }
+
+    /// Whether anything is hit with `0 < t < t_max` (shadow rays). Override when cheaper.
+    fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        self.intersect(ray, t_max).is_some()
+    }
+}
+
+/// A type-erased table of primitives of one kind, each tagged with the scene object it
+/// belongs to. The engine holds `Box<dyn ShapeSet>`; plugins normally use [`ShapeTable`].
+pub trait ShapeSet: Send + Sync {
+    /// Short kind name for statistics and dumps (`"sphere"`).
+    fn kind(&self) -> &'static str;
+    /// Number of primitives.
+    fn len(&self) -> usize;
+    /// True when the table holds no primitive.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Intersect primitive `prim` only.
+    fn intersect_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> Option<ShapeHit>;
+    /// Any hit on primitive `prim` only.
+    fn occluded_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> bool;
+    /// Surface data of a hit on `prim`.
+    fn surface(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit;
+    /// Bounds of `prim` (`None`: unbounded).
+    fn bounds(&self, prim: u32) -> Option<Aabb>;
+    /// The scene object (material slot) of `prim`.
+    fn object(&self, prim: u32) -> u32;
+}
+
+/// A monomorphic table of one shape type with the object id of each entry.
+pub struct ShapeTable<S: Shape> {
+    kind: &'static str,
+    shapes: Vec<S>,
+    objects: Vec<u32>,
+}
+
+impl<S: Shape> ShapeTable<S> {
+    /// An empty table for shapes of kind `kind`.
+    #[must_use]
+    pub fn new(kind: &'static str) -> Self {
+        Self { kind, shapes: Vec::new(), objects: Vec::new() }
+    }
+
+    /// Adds a shape belonging to scene object `object`.
+    pub fn push(&mut self, shape: S, object: u32) {
+        self.shapes.push(shape);
+        self.objects.push(object);
+    }
+
+    /// The shapes in insertion order.
+    #[must_use]
+    pub fn shapes(&self) -> &[S] {
+        &self.shapes
+    }
+}
+
+impl<S: Shape> ShapeSet for ShapeTable<S> {
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+    fn len(&self) -> usize {
+        self.shapes.len()
+    }
+    #[inline]
+    fn intersect_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
+        self.shapes[prim as usize].intersect(ray, t_max)
+    }
+    #[inline]
+    fn occluded_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> bool {
+        self.shapes[prim as usize].occluded(ray, t_max)
+    }
+    fn surface(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        self.shapes[prim as usize].surface(ray, hit)
+    }
+    fn bounds(&self, prim: u32) -> Option<Aabb> {
+        self.shapes[prim as usize].bounds()
+    }
+    fn object(&self, prim: u32) -> u32 {
+        self.objects[prim as usize]
+    }
+}

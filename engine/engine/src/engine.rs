@@ -1,0 +1,460 @@
+//! Building an engine from plugins, and running its plan.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use hecs::World;
+use raystage_core::{RenderSettings, Validate};
+use rayon::prelude::*;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::frame::{TILE_HEIGHT, TILE_WIDTH};
+use crate::stage::{PlanInput, StageFn, TileFn};
+use crate::{
+    ComponentRegistry, Counters, EngineError, Film, FrameContext, Phase, Plan, Plugin, Resources,
+    SceneError, Stage, StageContext, Tile,
+};
+
+/// Progress callback: `(tiles done, tiles total)`.
+pub type Progress = Arc<dyn Fn(u64, u64) + Send + Sync>;
+
+/// Collects plugins' components and stages.
+pub struct EngineBuilder {
+    registry: ComponentRegistry,
+    stages: Vec<Stage>,
+    plugins: Vec<&'static str>,
+    current: &'static str,
+}
+
+impl Default for EngineBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl EngineBuilder {
+    /// A builder holding the engine's own [`crate::stages::CorePlugin`]: camera, lights,
+    /// surfaces, names, and the stages that need no concrete shape or texture.
+    #[must_use]
+    pub fn new() -> Self {
+        let mut b = Self {
+            registry: ComponentRegistry::default(),
+            stages: Vec::new(),
+            plugins: Vec::new(),
+            current: "",
+        };
+        b.add_plugin_mut(&crate::stages::CorePlugin);
+        b
+    }
+
+    /// Adds a plugin (builder style).
+    #[must_use]
+    pub fn add_plugin(mut self, plugin: impl Plugin) -> Self {
+        self.add_plugin_mut(&plugin);
+        self
+    }
+
+    /// Adds a plugin.
+    pub fn add_plugin_mut(&mut self, plugin: &dyn PluginDyn) -> &mut Self {
+        let prev = self.current;
+        self.current = plugin.plugin_name();
+        self.plugins.push(self.current);
+        plugin.build_dyn(self);
+        self.current = prev;
+        self
+    }
+
+    /// Registers component `T` under its scene-file `name`.
+    pub fn register_component<T>(&mut self, name: &'static str) -> &mut Self
+    where
+        T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
+    {
+        self.registry.register::<T>(name, self.current);
+        self
+    }
+
+    /// Adds a stage; it runs in its phase after the stages registered before it.
+    pub fn add_stage(&mut self, mut stage: Stage) -> &mut Self {
+        debug_assert!(
+            !self.stages.iter().any(|s| s.name == stage.name),
+            "stage `{}` registered twice",
+            stage.name
+        );
+        stage.plugin = self.current;
+        self.stages.push(stage);
+        self
+    }
+
+    /// The engine, with an empty world and default settings.
+    #[must_use]
+    pub fn build(self) -> Engine {
+        let mut stages = self.stages;
+        // Stable: registration order inside a phase.
+        stages.sort_by_key(|s| s.phase);
+        Engine {
+            registry: Arc::new(self.registry),
+            stages: stages.into(),
+            plugins: self.plugins,
+            world: World::new(),
+            settings: RenderSettings::default(),
+            resources: Resources::default(),
+            progress: None,
+        }
+    }
+}
+
+/// Object-safe view of [`Plugin`] so builders can take `&dyn`.
+pub trait PluginDyn {
+    /// See [`Plugin::build`].
+    fn build_dyn(&self, engine: &mut EngineBuilder);
+    /// See [`Plugin::name`].
+    fn plugin_name(&self) -> &'static str;
+}
+
+impl<P: Plugin> PluginDyn for P {
+    fn build_dyn(&self, engine: &mut EngineBuilder) {
+        self.build(engine);
+    }
+    fn plugin_name(&self) -> &'static str {
+        self.name()
+    }
+}
+
+/// Time spent in one stage.
+#[derive(Clone, Debug, Serialize)]
+pub struct StageTime {
+    /// Stage name.
+    pub stage: &'static str,
+    /// Phase name.
+    pub phase: &'static str,
+    /// Seconds; for tile stages, summed over all threads.
+    pub seconds: f64,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    /// The plan it executed.
+    pub plan: Plan,
+    /// Per-stage times, in run order.
+    pub stage_times: Vec<StageTime>,
+    /// Wall time of the whole run.
+    pub wall_seconds: f64,
+    /// Work counters.
+    pub counters: Counters,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Samples per pixel.
+    pub samples_per_pixel: u32,
+    /// Name of the last stage run (`run_until`), or `None` for a full run.
+    pub stopped_after: Option<&'static str>,
+}
+
+/// A configured engine with a scene.
+pub struct Engine {
+    registry: Arc<ComponentRegistry>,
+    stages: Arc<[Stage]>,
+    plugins: Vec<&'static str>,
+    world: World,
+    settings: RenderSettings,
+    resources: Resources,
+    progress: Option<Progress>,
+}
+
+impl Engine {
+    /// Component registry (for scene files and dumps).
+    #[must_use]
+    pub fn registry(&self) -> &ComponentRegistry {
+        &self.registry
+    }
+
+    /// Stages in run order.
+    #[must_use]
+    pub fn stages(&self) -> &[Stage] {
+        &self.stages
+    }
+
+    /// Names of the plugins, in the order they were added.
+    #[must_use]
+    pub fn plugins(&self) -> &[&'static str] {
+        &self.plugins
+    }
+
+    /// The scene.
+    #[must_use]
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The scene, mutably (build scenes in code).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// Render settings.
+    #[must_use]
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+
+    /// Render settings, mutably.
+    pub fn settings_mut(&mut self) -> &mut RenderSettings {
+        &mut self.settings
+    }
+
+    /// What the last run wrote.
+    #[must_use]
+    pub fn resources(&self) -> &Resources {
+        &self.resources
+    }
+
+    /// Reports tile progress during runs.
+    pub fn set_progress(&mut self, progress: Option<Progress>) {
+        self.progress = progress;
+    }
+
+    /// Replaces world and settings with a RON scene file's.
+    pub fn load_scene_file(&mut self, path: &Path) -> Result<(), SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        self.load_scene_str(&text, path)
+    }
+
+    /// Replaces world and settings with those of RON scene text (`path` is for messages).
+    pub fn load_scene_str(&mut self, text: &str, path: &Path) -> Result<(), SceneError> {
+        let scene = crate::scene_file::load(text, path, &self.registry)?;
+        self.world = scene.world;
+        self.settings = scene.settings;
+        self.resources = Resources::default();
+        Ok(())
+    }
+
+    /// Decides what runs for the current scene.
+    #[must_use]
+    pub fn plan(&self) -> Plan {
+        Plan::decide(&self.stages, &PlanInput { world: &self.world, settings: &self.settings })
+    }
+
+    /// Runs the whole plan.
+    pub fn run(&mut self) -> Result<RunReport, EngineError> {
+        self.execute(None)
+    }
+
+    /// Runs the plan up to and including `stage`; later stages do not run, and what they would
+    /// have written is absent.
+    pub fn run_until(&mut self, stage: &str) -> Result<RunReport, EngineError> {
+        let plan = self.plan();
+        let entry =
+            plan.entry(stage).ok_or_else(|| EngineError::UnknownStage(stage.to_string()))?;
+        if !entry.run {
+            return Err(EngineError::StageSkipped {
+                name: stage.to_string(),
+                reason: entry.reason.clone(),
+            });
+        }
+        let idx = self.stages.iter().position(|s| s.name == stage).expect("entry exists");
+        self.execute(Some(idx))
+    }
+
+    fn execute(&mut self, stop: Option<usize>) -> Result<RunReport, EngineError> {
+        let start = Instant::now();
+        check_settings(&self.settings)?;
+        let plan = self.plan();
+        let stages = Arc::clone(&self.stages);
+        let last = stop.unwrap_or(stages.len().saturating_sub(1));
+        let runs = |i: usize| i <= last && plan.entries[i].run;
+        self.resources = Resources::default();
+        let mut times = Vec::new();
+        let mut counters = Counters::default();
+        let spp = self.settings.samples_per_pixel();
+
+        let first_tile = stages.iter().position(|s| s.phase.is_tile()).unwrap_or(stages.len());
+        let first_output =
+            stages.iter().position(|s| s.phase == Phase::Output).unwrap_or(stages.len());
+
+        for i in 0..first_tile {
+            if runs(i) {
+                times.push(self.run_world_stage(&stages[i])?);
+            }
+        }
+
+        let tile_stages: Vec<(usize, TileFn)> = (first_tile..first_output)
+            .filter(|&i| runs(i))
+            .filter_map(|i| match stages[i].run {
+                StageFn::Tile(f) => Some((i, f)),
+                StageFn::World(_) => None,
+            })
+            .collect();
+        if !tile_stages.is_empty() {
+            let writes = |name: &str| tile_stages.iter().any(|(i, _)| stages[*i].writes.contains(&name));
+            let film_from = if writes("pixel-colors") {
+                Some(FilmSource::Pixels)
+            } else if writes("sample-radiance") && spp == 1 {
+                Some(FilmSource::Samples)
+            } else {
+                None
+            };
+            let (film, tile_times, c) = self.run_tiles(&tile_stages, film_from);
+            for (k, (i, _)) in tile_stages.iter().enumerate() {
+                times.push(StageTime {
+                    stage: stages[*i].name,
+                    phase: stages[*i].phase.name(),
+                    seconds: tile_times[k].as_secs_f64(),
+                });
+            }
+            counters = c;
+            if let Some(film) = film {
+                self.resources.insert(film);
+            }
+        }
+
+        for i in first_output..stages.len() {
+            if runs(i) {
+                times.push(self.run_world_stage(&stages[i])?);
+            }
+        }
+        self.resources.insert(counters);
+        Ok(RunReport {
+            plan,
+            stage_times: times,
+            wall_seconds: start.elapsed().as_secs_f64(),
+            counters,
+            width: self.settings.width,
+            height: self.settings.height,
+            samples_per_pixel: spp,
+            stopped_after: stop.map(|i| stages[i].name),
+        })
+    }
+
+    fn run_world_stage(&mut self, stage: &Stage) -> Result<StageTime, EngineError> {
+        let StageFn::World(f) = stage.run else {
+            unreachable!("world phases hold world stages (checked at registration)")
+        };
+        let t = Instant::now();
+        let mut cx = StageContext {
+            world: &self.world,
+            settings: &self.settings,
+            resources: &mut self.resources,
+        };
+        f(&mut cx).map_err(|source| EngineError::Stage { stage: stage.name, source })?;
+        Ok(StageTime {
+            stage: stage.name,
+            phase: stage.phase.name(),
+            seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+
+    fn run_tiles(
+        &self,
+        tile_stages: &[(usize, TileFn)],
+        film_from: Option<FilmSource>,
+    ) -> (Option<Film>, Vec<Duration>, Counters) {
+        let (w, h) = (self.settings.width, self.settings.height);
+        let spp = self.settings.samples_per_pixel();
+        let frame = FrameContext { settings: &self.settings, resources: &self.resources, spp };
+        let mut film = Film::new(w, h);
+        let bands = h.div_ceil(TILE_HEIGHT) as u64;
+        let done = std::sync::atomic::AtomicU64::new(0);
+        let progress = self.progress.clone();
+        let band_len = (w * TILE_HEIGHT) as usize;
+        let n = tile_stages.len();
+        let (times, counters) = film
+            .pixels
+            .par_chunks_mut(band_len.max(1))
+            .enumerate()
+            .map(|(band, out)| {
+                let mut tile = Tile::new(w, spp);
+                let mut times = vec![Duration::ZERO; n];
+                let y0 = band as u32 * TILE_HEIGHT;
+                let th = TILE_HEIGHT.min(h - y0);
+                let mut x0 = 0;
+                while x0 < w {
+                    let tw = TILE_WIDTH.min(w - x0);
+                    tile.reset(x0, y0, tw, th);
+                    for (k, (_, f)) in tile_stages.iter().enumerate() {
+                        let t = Instant::now();
+                        f(&frame, &mut tile);
+                        times[k] += t.elapsed();
+                    }
+                    let src = match film_from {
+                        Some(FilmSource::Pixels) => &tile.pixels,
+                        Some(FilmSource::Samples) => &tile.samples,
+                        None => &tile.pixels,
+                    };
+                    if film_from.is_some() {
+                        debug_assert_eq!(src.len(), tile.pixel_count());
+                        for (i, c) in src.iter().enumerate() {
+                            let (x, y) = tile.pixel_xy(i);
+                            out[((y - y0) * w + x) as usize] = *c;
+                        }
+                    }
+                    x0 += tw;
+                }
+                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if let Some(p) = &progress {
+                    p(d, bands);
+                }
+                (times, tile.counters)
+            })
+            .reduce(
+                || (vec![Duration::ZERO; n], Counters::default()),
+                |(mut ta, mut ca), (tb, cb)| {
+                    for (a, b) in ta.iter_mut().zip(tb) {
+                        *a += b;
+                    }
+                    ca.add(&cb);
+                    (ta, ca)
+                },
+            );
+        (film_from.map(|_| film), times, counters)
+    }
+}
+
+#[derive(Clone, Copy)]
+enum FilmSource {
+    Pixels,
+    Samples,
+}
+
+/// Largest image the engine accepts, in pixels: the float film takes 24 bytes a pixel, so
+/// 2^28 pixels is 6 GiB, a quarter of the machines this runs on.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+fn check_settings(s: &RenderSettings) -> Result<(), EngineError> {
+    let err = |m: String| Err(EngineError::Settings(m));
+    if s.width == 0 || s.height == 0 {
+        return err(format!("resolution {}x{} has no pixels; width and height must be >= 1", s.width, s.height));
+    }
+    let pixels = u64::from(s.width) * u64::from(s.height);
+    if pixels > MAX_PIXELS {
+        return err(format!(
+            "resolution {}x{} is {pixels} pixels; the limit is {MAX_PIXELS} (the film would not fit in memory)",
+            s.width, s.height
+        ));
+    }
+    if s.supersample == 0 || s.supersample > 256 {
+        return err(format!("supersample {} must be in 1..=256 (N x N samples per pixel)", s.supersample));
+    }
+    if !(2..=65536).contains(&s.levels) {
+        return err(format!("levels {} must be in 2..=65536 (256 = 8 bit)", s.levels));
+    }
+    if s.recursion > 1000 {
+        return err(format!("recursion {} must be at most 1000", s.recursion));
+    }
+    if let Some(o) = &s.occlusion {
+        if o.samples == 0 || o.samples > 4096 {
+            return err(format!("occlusion samples {} must be in 1..=4096", o.samples));
+        }
+        if !(o.radius.is_finite() && o.radius > 0.0) {
+            return err(format!("occlusion radius {} must be a finite number > 0", o.radius));
+        }
+    }
+    if !(s.ambient.is_finite() && s.ambient.cmpge(glam::DVec3::ZERO).all()) {
+        return err(format!("ambient {} must be finite and >= 0", s.ambient));
+    }
+    Ok(())
+}

@@ -1,0 +1,28 @@
+//! The floating-point image that the tile loop fills.
+
+use raystage_core::Rgb;
+
+/// Linear, unclamped pixel colours in raster order (row 0 at the top).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height` colours.
+    pub pixels: Vec<Rgb>,
+}
+
+impl Film {
+    /// A black film.
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Self {
+        Self { width, height, pixels: vec![Rgb::ZERO; width as usize * height as usize] }
+    }
+
+    /// The colour at (`x`, `y`).
+    #[must_use]
+    pub fn get(&self, x: u32, y: u32) -> Rgb {
+        self.pixels[y as usize * self.width as usize + x as usize]
+    }
+}

@@ -1,0 +1,93 @@
+//! Closest-hit and any-hit queries over all shape tables.
+
+use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit};
+
+/// A hit in the scene: which table, which primitive, and the shape's own hit record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneHit {
+    /// Index of the shape table.
+    pub set: u32,
+    /// Primitive inside the table.
+    pub prim: u32,
+    /// Scene object the primitive belongs to.
+    pub object: u32,
+    /// The shape's hit.
+    pub hit: ShapeHit,
+}
+
+/// The scene's geometry for ray queries; built by the link stage from the shape tables.
+pub struct SceneGeometry {
+    sets: Vec<Box<dyn ShapeSet>>,
+}
+
+impl SceneGeometry {
+    /// Geometry over these tables (in table order).
+    #[must_use]
+    pub fn new(sets: Vec<Box<dyn ShapeSet>>) -> Self {
+        Self { sets }
+    }
+
+    /// The tables.
+    #[must_use]
+    pub fn sets(&self) -> &[Box<dyn ShapeSet>] {
+        &self.sets
+    }
+
+    /// Number of primitives over all tables.
+    #[must_use]
+    pub fn primitive_count(&self) -> usize {
+        self.sets.iter().map(|s| s.len()).sum()
+    }
+
+    /// Closest hit with `0 < t < t_max`; ties go to the lower object id (file order).
+    #[inline]
+    #[must_use]
+    pub fn closest(&self, ray: &Ray, t_max: f64) -> Option<SceneHit> {
+        if !ray.is_valid() {
+            return None;
+        }
+        let mut best: Option<SceneHit> = None;
+        let mut t_best = t_max;
+        for (si, set) in self.sets.iter().enumerate() {
+            for prim in 0..set.len() as u32 {
+                // `<=` so that an equal t can be decided by object id below.
+                let Some(h) = set.intersect_prim(prim, ray, next_up(t_best)) else { continue };
+                if !(h.t <= t_best) {
+                    continue;
+                }
+                let object = set.object(prim);
+                let better = match &best {
+                    None => h.t < t_max,
+                    Some(b) => h.t < b.hit.t || (h.t == b.hit.t && object < b.object),
+                };
+                if better {
+                    t_best = h.t;
+                    best = Some(SceneHit { set: si as u32, prim, object, hit: h });
+                }
+            }
+        }
+        best
+    }
+
+    /// Whether anything is hit with `0 < t < t_max`.
+    #[inline]
+    #[must_use]
+    pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        if !ray.is_valid() {
+            return false;
+        }
+        self.sets
+            .iter()
+            .any(|set| (0..set.len() as u32).any(|p| set.occluded_prim(p, ray, t_max)))
+    }
+
+    /// Surface data of a hit.
+    #[must_use]
+    pub fn surface(&self, ray: &Ray, hit: &SceneHit) -> SurfaceHit {
+        self.sets[hit.set as usize].surface(hit.prim, ray, &hit.hit)
+    }
+}
+
+fn next_up(t: f64) -> f64 {
+    if t.is_finite() { t.next_up() } else { t }
+}

@@ -1,0 +1,41 @@
+//! The raystage engine: a library, not a framework.
+//!
+//! - [`Plugin`]s register components (by name, for scene files) and [`Stage`]s.
+//! - Stages run in fixed [`Phase`]s; each declares its [`Need`]s. [`Engine::plan`] decides what
+//!   runs and why the rest is skipped; [`Engine::run`] and [`Engine::run_until`] execute it.
+//! - World stages (Extract, Accelerate, Output) are plain functions over the hecs `World` and
+//!   typed [`Resources`]; tile stages (Generate, Cast, Shade, Resolve) run per image tile, in
+//!   parallel, on tile-local buffers.
+//! - Scenes load from RON ([`scene_file`]) into a `World` plus [`RenderSettings`].
+
+pub mod engine;
+pub mod error;
+pub mod film;
+pub mod frame;
+pub mod geometry;
+pub mod output;
+pub mod phase;
+pub mod plan;
+pub mod plugin;
+pub mod registry;
+pub mod resources;
+pub mod scene_file;
+pub mod stage;
+pub mod stages;
+pub mod stats;
+pub mod tables;
+
+pub use engine::{Engine, EngineBuilder, RunReport};
+pub use error::{EngineError, SceneError, StageError};
+pub use film::Film;
+pub use frame::{FrameContext, Tile};
+pub use geometry::{SceneGeometry, SceneHit};
+pub use phase::Phase;
+pub use plan::{Plan, PlanEntry};
+pub use plugin::Plugin;
+pub use raystage_core::RenderSettings;
+pub use registry::ComponentRegistry;
+pub use resources::Resources;
+pub use stage::{Need, Stage, StageContext};
+pub use stats::Counters;
+pub use tables::{Material, SceneTables};

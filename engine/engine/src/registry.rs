@@ -1,0 +1,111 @@
+//! Components registered by name, so scene files can use any plugin's component.
+
+use std::collections::BTreeMap;
+
+use hecs::{Entity, EntityBuilder, World};
+use raystage_core::Validate;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// Adds a deserialised component to an entity under construction.
+pub type Insert = Box<dyn FnOnce(&mut EntityBuilder) + Send>;
+
+type DeserializeFn = fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>;
+type SerializeFn = fn(&World, Entity) -> Option<Result<String, ron::Error>>;
+
+/// One registered component type.
+#[derive(Clone)]
+pub struct ComponentEntry {
+    /// Name in scene files (`"Sphere"`).
+    pub name: &'static str,
+    /// Registering plugin.
+    pub plugin: &'static str,
+    /// Rust type name.
+    pub type_name: &'static str,
+    deserialize: DeserializeFn,
+    serialize: SerializeFn,
+}
+
+impl ComponentEntry {
+    /// Deserialises and validates one value of this component.
+    pub fn deserialize(
+        &self,
+        de: &mut dyn erased_serde::Deserializer<'_>,
+    ) -> Result<Insert, erased_serde::Error> {
+        (self.deserialize)(de)
+    }
+
+    /// The entity's value of this component as compact RON, if it has one.
+    #[must_use]
+    pub fn serialize(&self, world: &World, entity: Entity) -> Option<Result<String, ron::Error>> {
+        (self.serialize)(world, entity)
+    }
+}
+
+/// All component types known to an engine, by scene-file name.
+#[derive(Clone, Default)]
+pub struct ComponentRegistry {
+    entries: BTreeMap<&'static str, ComponentEntry>,
+    order: Vec<&'static str>,
+}
+
+fn deserialize_as<T>(de: &mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>
+where
+    T: DeserializeOwned + Validate + Send + Sync + 'static,
+{
+    let value: T = erased_serde::deserialize(de)?;
+    value.validate().map_err(<erased_serde::Error as serde::de::Error>::custom)?;
+    Ok(Box::new(move |b: &mut EntityBuilder| {
+        b.add(value);
+    }))
+}
+
+fn serialize_as<T>(world: &World, entity: Entity) -> Option<Result<String, ron::Error>>
+where
+    T: Serialize + Send + Sync + 'static,
+{
+    let c = world.get::<&T>(entity).ok()?;
+    Some(ron::to_string(&*c))
+}
+
+impl ComponentRegistry {
+    /// Registers `T` under `name`. Registering a name twice replaces the earlier entry only in
+    /// debug-free release builds; in debug builds it asserts, since two plugins fighting over a
+    /// name is a bug.
+    pub fn register<T>(&mut self, name: &'static str, plugin: &'static str)
+    where
+        T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
+    {
+        debug_assert!(!self.entries.contains_key(name), "component `{name}` registered twice");
+        if !self.entries.contains_key(name) {
+            self.order.push(name);
+        }
+        self.entries.insert(
+            name,
+            ComponentEntry {
+                name,
+                plugin,
+                type_name: std::any::type_name::<T>(),
+                deserialize: deserialize_as::<T>,
+                serialize: serialize_as::<T>,
+            },
+        );
+    }
+
+    /// The entry for `name`.
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<&ComponentEntry> {
+        self.entries.get(name)
+    }
+
+    /// Entries in registration order.
+    pub fn iter(&self) -> impl Iterator<Item = &ComponentEntry> {
+        self.order.iter().filter_map(|n| self.entries.get(n))
+    }
+
+    /// Registered names, sorted (for "did you mean" and error messages).
+    #[must_use]
+    pub fn names(&self) -> Vec<&'static str> {
+        self.entries.keys().copied().collect()
+    }
+}

@@ -1,0 +1,288 @@
+//! RON scene files: `Scene(version: 1, settings: (...), entities: [{ "Name": value, ... }])`.
+//!
+//! Components are looked up by name in the [`ComponentRegistry`] while the file is parsed, so
+//! every error (syntax, unknown component, unknown field, wrong type, invalid value) carries
+//! the line and column where the parser stood.
+
+use std::fmt;
+use std::path::Path;
+
+use hecs::{EntityBuilder, World};
+use raystage_core::RenderSettings;
+use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
+
+use crate::{ComponentRegistry, SceneError};
+
+/// The scene-file format version this build reads and writes.
+pub const SCENE_VERSION: u32 = 1;
+
+/// A loaded scene.
+pub struct LoadedScene {
+    /// Entities with their components.
+    pub world: World,
+    /// The `settings` block.
+    pub settings: RenderSettings,
+}
+
+/// Parses RON scene text. `path` is used in messages only.
+pub fn load(text: &str, path: &Path, registry: &ComponentRegistry) -> Result<LoadedScene, SceneError> {
+    let mut world = World::new();
+    let mut de = ron::de::Deserializer::from_str(text).map_err(|e| spanned(path, e))?;
+    let settings = SceneSeed { registry, world: &mut world }
+        .deserialize(&mut de)
+        .map_err(|e| positioned(path, text, &de, e))?;
+    de.end().map_err(|e| positioned(path, text, &de, e))?;
+    Ok(LoadedScene { world, settings })
+}
+
+fn spanned(path: &Path, e: ron::error::SpannedError) -> SceneError {
+    SceneError::Parse {
+        path: path.to_path_buf(),
+        line: e.position.line,
+        column: e.position.col,
+        message: describe(&e.code),
+    }
+}
+
+fn positioned(path: &Path, text: &str, de: &ron::de::Deserializer<'_>, e: ron::Error) -> SceneError {
+    // The deserializer's remaining input tells where parsing stopped.
+    let consumed = text.len() - de.remainder().len();
+    let before = &text[..consumed.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    SceneError::Parse { path: path.to_path_buf(), line, column, message: describe(&e) }
+}
+
+fn describe(e: &ron::Error) -> String {
+    match e {
+        ron::Error::NoSuchStructField { expected, found, outer } => format!(
+            "unknown field `{found}`{}; expected one of: {}",
+            outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default(),
+            expected.join(", ")
+        ),
+        other => other.to_string(),
+    }
+}
+
+struct SceneSeed<'a> {
+    registry: &'a ComponentRegistry,
+    world: &'a mut World,
+}
+
+impl<'de> DeserializeSeed<'de> for SceneSeed<'_> {
+    type Value = RenderSettings;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_struct("Scene", &["version", "settings", "entities"], self)
+    }
+}
+
+impl<'de> Visitor<'de> for SceneSeed<'_> {
+    type Value = RenderSettings;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a scene: Scene(version: 1, settings: (...), entities: [...])")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut version = None;
+        let mut settings = None;
+        let mut entities = false;
+        while let Some(Ident(key)) = map.next_key::<Ident>()? {
+            match key.as_str() {
+                "version" => {
+                    let v: u32 = map.next_value()?;
+                    if v != SCENE_VERSION {
+                        return Err(de::Error::custom(format!(
+                            "scene version {v} is not supported; this raystage reads version {SCENE_VERSION}"
+                        )));
+                    }
+                    version = Some(v);
+                }
+                "settings" => settings = Some(map.next_value::<RenderSettings>()?),
+                "entities" => {
+                    if version.is_none() {
+                        return Err(de::Error::custom(
+                            "`version: 1` must come before `entities` (it says how to read them)",
+                        ));
+                    }
+                    map.next_value_seed(EntitiesSeed { registry: self.registry, world: self.world })?;
+                    entities = true;
+                }
+                other => {
+                    return Err(de::Error::custom(format!(
+                        "unknown field `{other}` in `Scene`; expected one of: version, settings, entities"
+                    )));
+                }
+            }
+        }
+        if version.is_none() {
+            return Err(de::Error::custom("missing `version: 1` in `Scene`"));
+        }
+        if !entities {
+            return Err(de::Error::custom("missing `entities: [...]` in `Scene`"));
+        }
+        Ok(settings.unwrap_or_default())
+    }
+}
+
+/// A struct field name (RON identifiers are not strings).
+struct Ident(String);
+
+impl<'de> de::Deserialize<'de> for Ident {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Ident;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a field name")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Ident, E> {
+                Ok(Ident(v.to_string()))
+            }
+        }
+        d.deserialize_identifier(V)
+    }
+}
+
+struct EntitiesSeed<'a> {
+    registry: &'a ComponentRegistry,
+    world: &'a mut World,
+}
+
+impl<'de> DeserializeSeed<'de> for EntitiesSeed<'_> {
+    type Value = ();
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> Visitor<'de> for EntitiesSeed<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a list of entities: [{ \"Component\": (...), ... }, ...]")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        while let Some(mut builder) = seq.next_element_seed(EntitySeed { registry: self.registry })? {
+            self.world.spawn(builder.build());
+        }
+        Ok(())
+    }
+}
+
+struct EntitySeed<'a> {
+    registry: &'a ComponentRegistry,
+}
+
+impl<'de> DeserializeSeed<'de> for EntitySeed<'_> {
+    type Value = EntityBuilder;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<EntityBuilder, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> Visitor<'de> for EntitySeed<'_> {
+    type Value = EntityBuilder;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("an entity: a map from component names to values, { \"Sphere\": (...) }")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<EntityBuilder, A::Error> {
+        let mut builder = EntityBuilder::new();
+        let mut seen: Vec<String> = Vec::new();
+        while let Some(name) = map.next_key::<String>()? {
+            let Some(entry) = self.registry.get(&name) else {
+                return Err(de::Error::custom(unknown_component(&name, self.registry)));
+            };
+            if seen.contains(&name) {
+                return Err(de::Error::custom(format!(
+                    "component `{name}` appears twice in one entity"
+                )));
+            }
+            let insert = map.next_value_seed(ComponentSeed { entry })?;
+            insert(&mut builder);
+            seen.push(name);
+        }
+        Ok(builder)
+    }
+}
+
+struct ComponentSeed<'a> {
+    entry: &'a crate::registry::ComponentEntry,
+}
+
+impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
+    type Value = crate::registry::Insert;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        let mut erased = <dyn erased_serde::Deserializer<'de>>::erase(d);
+        self.entry
+            .deserialize(&mut erased)
+            .map_err(|e| de::Error::custom(format!("in `{}`: {e}", self.entry.name)))
+    }
+}
+
+fn unknown_component(name: &str, registry: &ComponentRegistry) -> String {
+    let names = registry.names();
+    let suggestion = names
+        .iter()
+        .map(|n| (edit_distance(&n.to_lowercase(), &name.to_lowercase()), n))
+        .filter(|(d, _)| *d <= 2.max(name.len() / 3))
+        .min()
+        .map(|(_, n)| format!(" (did you mean `{n}`?)"))
+        .unwrap_or_default();
+    format!(
+        "unknown component `{name}`{suggestion}; known components: {}",
+        names.join(", ")
+    )
+}
+
+/// Levenshtein distance, for "did you mean" suggestions.
+#[must_use]
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Writes a world and settings as scene text that [`load`] reads back to the same values.
+/// `comments` are placed above the entity with the same index.
+pub fn write(
+    world: &World,
+    settings: &RenderSettings,
+    registry: &ComponentRegistry,
+    header: &str,
+    comments: &[(usize, String)],
+) -> Result<String, ron::Error> {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    for line in header.lines() {
+        let _ = writeln!(out, "// {line}");
+    }
+    let pretty = ron::ser::PrettyConfig::new().depth_limit(1).indentor("    ".into());
+    let settings_text = ron::ser::to_string_pretty(settings, pretty)?;
+    let _ = writeln!(out, "Scene(\n    version: {SCENE_VERSION},");
+    let _ = writeln!(out, "    settings: {},", settings_text.replace('\n', "\n    "));
+    let _ = writeln!(out, "    entities: [");
+    let mut entities: Vec<hecs::Entity> = world.iter().map(|e| e.entity()).collect();
+    entities.sort_by_key(|e| e.id());
+    for (i, e) in entities.iter().enumerate() {
+        for (_, c) in comments.iter().filter(|(k, _)| *k == i) {
+            for line in c.lines() {
+                let _ = writeln!(out, "        // {line}");
+            }
+        }
+        let mut parts = Vec::new();
+        for entry in registry.iter() {
+            if let Some(v) = entry.serialize(world, *e) {
+                parts.push(format!("\"{}\": {}", entry.name, v?));
+            }
+        }
+        let _ = writeln!(out, "        {{ {} }},", parts.join(", "));
+    }
+    let _ = writeln!(out, "    ],\n)");
+    Ok(out)
+}

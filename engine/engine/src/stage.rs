@@ -1,0 +1,162 @@
+//! Stages: named units of pipeline work with declared needs.
+
+use hecs::World;
+use raystage_core::RenderSettings;
+
+use crate::{FrameContext, Phase, Resources, StageError, Tile};
+
+/// What a world stage sees.
+pub struct StageContext<'a> {
+    /// The scene.
+    pub world: &'a World,
+    /// Render settings.
+    pub settings: &'a RenderSettings,
+    /// Everything earlier stages wrote.
+    pub resources: &'a mut Resources,
+}
+
+/// A world stage: runs once per frame.
+pub type WorldFn = fn(&mut StageContext<'_>) -> Result<(), StageError>;
+/// A tile stage: runs once per image tile, on many tiles in parallel.
+pub type TileFn = fn(&FrameContext<'_>, &mut Tile);
+
+/// How a stage runs.
+#[derive(Clone, Copy)]
+pub enum StageFn {
+    /// Once per frame, over the World.
+    World(WorldFn),
+    /// Once per tile, on tile buffers.
+    Tile(TileFn),
+}
+
+/// What the planner can look at: the scene before anything ran.
+pub struct PlanInput<'a> {
+    /// The scene.
+    pub world: &'a World,
+    /// Render settings.
+    pub settings: &'a RenderSettings,
+}
+
+/// A precondition of a stage. When one is not met the stage is skipped and the plan says why.
+#[derive(Clone, Copy)]
+pub enum Need {
+    /// At least one entity has the component (hecs archetypes answer this without borrowing).
+    Entities {
+        /// Component name as in scene files.
+        component: &'static str,
+        /// Counts matching entities.
+        count: fn(&World) -> usize,
+    },
+    /// A resource that an earlier, running stage declares it writes.
+    Resource(&'static str),
+    /// At least one of these resources.
+    AnyResource(&'static [&'static str]),
+    /// A condition on settings and scene: `Ok(why it runs)` or `Err(why it is skipped)`.
+    Condition {
+        /// Short description for `raystage stages`.
+        what: &'static str,
+        /// The test.
+        check: fn(&PlanInput<'_>) -> Result<String, String>,
+    },
+}
+
+fn count_with<T: hecs::Component>(world: &World) -> usize {
+    world.archetypes().filter(|a| a.has::<T>()).map(|a| a.len() as usize).sum()
+}
+
+impl Need {
+    /// Needs at least one entity with component `T`, named `component` in scene files.
+    #[must_use]
+    pub fn entities<T: hecs::Component>(component: &'static str) -> Self {
+        Need::Entities { component, count: count_with::<T> }
+    }
+
+    /// A one-line description for `raystage stages`.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        match self {
+            Need::Entities { component, .. } => format!("entities with {component}"),
+            Need::Resource(r) => format!("resource {r}"),
+            Need::AnyResource(rs) => format!("one of {}", rs.join(" | ")),
+            Need::Condition { what, .. } => (*what).to_string(),
+        }
+    }
+}
+
+/// A named unit of pipeline work.
+#[derive(Clone)]
+pub struct Stage {
+    /// Unique name (`cast`, `gather-spheres`).
+    pub name: &'static str,
+    /// Phase it runs in.
+    pub phase: Phase,
+    /// Plugin that registered it (set on registration).
+    pub plugin: &'static str,
+    /// One-line description.
+    pub about: &'static str,
+    /// Preconditions.
+    pub needs: Vec<Need>,
+    /// Names of what it produces, for later stages' [`Need::Resource`].
+    pub writes: Vec<&'static str>,
+    /// The work.
+    pub run: StageFn,
+    /// Lists the work inside the stage that this scene switches on or off.
+    pub details: Option<fn(&PlanInput<'_>) -> Vec<String>>,
+}
+
+impl Stage {
+    /// A world stage.
+    #[must_use]
+    pub fn world(name: &'static str, phase: Phase, run: WorldFn) -> Self {
+        debug_assert!(!phase.is_tile(), "world stage `{name}` in tile phase {phase}");
+        Self::new(name, phase, StageFn::World(run))
+    }
+
+    /// A tile stage.
+    #[must_use]
+    pub fn tile(name: &'static str, phase: Phase, run: TileFn) -> Self {
+        debug_assert!(phase.is_tile(), "tile stage `{name}` in world phase {phase}");
+        Self::new(name, phase, StageFn::Tile(run))
+    }
+
+    fn new(name: &'static str, phase: Phase, run: StageFn) -> Self {
+        Self {
+            name,
+            phase,
+            plugin: "",
+            about: "",
+            needs: Vec::new(),
+            writes: Vec::new(),
+            run,
+            details: None,
+        }
+    }
+
+    /// Adds a need.
+    #[must_use]
+    pub fn needs(mut self, need: Need) -> Self {
+        self.needs.push(need);
+        self
+    }
+
+    /// Declares what it writes.
+    #[must_use]
+    pub fn writes(mut self, names: &[&'static str]) -> Self {
+        self.writes.extend_from_slice(names);
+        self
+    }
+
+    /// Sets the function that lists the work inside the stage for a scene.
+    #[must_use]
+    pub fn details(mut self, f: fn(&PlanInput<'_>) -> Vec<String>) -> Self {
+        self.details = Some(f);
+        self
+    }
+
+    /// Sets the description.
+    #[must_use]
+    pub fn about(mut self, about: &'static str) -> Self {
+        self.about = about;
+        self
+    }
+}

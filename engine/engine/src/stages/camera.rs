@@ -1,0 +1,71 @@
+//! `extract-camera` and `camera-rays`.
+
+use raystage_core::{Camera, CameraBasis, SampleMethod, SampleStream};
+
+use crate::{FrameContext, Need, Phase, SceneTables, Stage, StageContext, StageError, Tile};
+
+/// The `extract-camera` stage.
+#[must_use]
+pub fn extract_stage() -> Stage {
+    Stage::world("extract-camera", Phase::Extract, extract)
+        .about("the camera's image-plane frame")
+        .needs(Need::entities::<Camera>("Camera"))
+        .writes(&["camera"])
+}
+
+fn extract(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let tables = cx.resources.get::<SceneTables>();
+    let cams: Vec<Camera> = match tables {
+        Some(t) => t.entities_with::<Camera>(cx.world).into_iter().map(|(_, c)| c).collect(),
+        None => cx.world.query::<&Camera>().iter().map(|(_, c)| *c).collect(),
+    };
+    if cams.len() > 1 {
+        return Err(StageError::new(format!(
+            "the scene has {} cameras; exactly one entity may have a Camera",
+            cams.len()
+        )));
+    }
+    let basis = cams[0]
+        .try_basis(cx.settings.width, cx.settings.height)
+        .map_err(|e| StageError::new(e.to_string()))?;
+    cx.resources.insert(basis);
+    Ok(())
+}
+
+/// The `camera-rays` stage.
+#[must_use]
+pub fn rays_stage() -> Stage {
+    Stage::tile("camera-rays", Phase::Generate, rays)
+        .about("one camera ray per sample: uniform N x N grid or random positions")
+        .needs(Need::Resource("camera"))
+        .writes(&["camera-rays"])
+}
+
+fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
+    let basis = frame.resources.get::<CameraBasis>().expect("planned after extract-camera");
+    let n = frame.settings.supersample.max(1);
+    let inv = 1.0 / f64::from(n);
+    let seed = frame.settings.seed;
+    for i in 0..tile.pixel_count() {
+        let (x, y) = tile.pixel_xy(i);
+        let (x, y) = (f64::from(x), f64::from(y));
+        match frame.settings.sample_method {
+            SampleMethod::Uniform => {
+                for m1 in 0..n {
+                    for m2 in 0..n {
+                        tile.rays.push(basis.ray(x + f64::from(m1) * inv, y + f64::from(m2) * inv));
+                    }
+                }
+            }
+            SampleMethod::Random => {
+                let pixel = tile.global_pixel(i);
+                for s in 0..frame.spp {
+                    let mut rng = SampleStream::new(seed, pixel, s);
+                    let (u, v) = (rng.next_f64(), rng.next_f64());
+                    tile.rays.push(basis.ray(x + u, y + v));
+                }
+            }
+        }
+    }
+    tile.counters.camera_rays += tile.rays.len() as u64;
+}

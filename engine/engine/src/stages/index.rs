@@ -1,0 +1,16 @@
+//! `index-objects`: dense object ids in file order.
+
+use crate::{Phase, SceneTables, Stage, StageContext, StageError};
+
+/// The stage.
+#[must_use]
+pub fn stage() -> Stage {
+    Stage::world("index-objects", Phase::Extract, run)
+        .about("give every entity a dense object id in file order")
+        .writes(&["scene-tables"])
+}
+
+fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    cx.resources.insert(SceneTables::index(cx.world));
+    Ok(())
+}

@@ -1,0 +1,35 @@
+//! `reduce-supersamples`: each pixel is the mean of its finite samples.
+
+use raystage_core::Rgb;
+
+use crate::{FrameContext, Need, Phase, Stage, Tile};
+
+/// The stage.
+#[must_use]
+pub fn stage() -> Stage {
+    Stage::tile("reduce-supersamples", Phase::Resolve, run)
+        .about("mean of each pixel's samples (NaN/inf samples dropped and counted)")
+        .needs(Need::Resource("sample-radiance"))
+        .needs(Need::Condition {
+            what: "more than one sample per pixel",
+            check: |p| match p.settings.samples_per_pixel() {
+                1 => Err("1 sample per pixel: the samples are the pixels".into()),
+                n => Ok(format!("{n} samples per pixel")),
+            },
+        })
+        .writes(&["pixel-colors"])
+}
+
+fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
+    let spp = frame.spp as usize;
+    for i in 0..tile.pixel_count() {
+        let (mut sum, mut n) = (Rgb::ZERO, 0u32);
+        for s in i * spp..(i + 1) * spp {
+            if tile.valid[s] {
+                sum += tile.samples[s];
+                n += 1;
+            }
+        }
+        tile.pixels.push(if n > 0 { sum / f64::from(n) } else { Rgb::ZERO });
+    }
+}

@@ -1,0 +1,354 @@
+//! `shade`: the legacy shading model (legacy-format.md section 4), exactly, with robust ray
+//! spawning instead of the original's fixed 1e-4 nudge.
+//!
+//! ```text
+//! no hit: sky (1 - d.z, 1 - d.z, 1) from the un-normalised direction
+//! col = reflection < 1 ? texture * lighting : 0        (lighting = 1 for unlit surfaces)
+//! col += 0.75 * reflection * Cast(reflected)           (depth permitting)
+//! col = (1 - opacity) * col + opacity * Cast(refracted) (depth permitting; TIR reflects)
+//! col *= 0.5 + AO / 2                                  (occlusion on, lit surfaces)
+//! ```
+
+use raystage_core::float::offset_ray_origin;
+use raystage_core::{DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Surface, SurfaceHit};
+
+use super::lights::Lights;
+use super::link::Shading;
+use crate::stage::PlanInput;
+use crate::{Counters, FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, Tile};
+
+/// The stage.
+#[must_use]
+pub fn stage() -> Stage {
+    Stage::tile("shade", Phase::Shade, run)
+        .about("legacy shading: sky, Lambert with shadows, reflection, refraction, occlusion")
+        .needs(Need::Resource("primary-hits"))
+        .needs(Need::Resource("materials"))
+        .writes(&["sample-radiance"])
+        .details(details)
+}
+
+/// Which parts of the model a scene uses; the rest is never executed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Features {
+    /// Area-light sampling (15 samples, then adaptive).
+    pub soft_shadows: bool,
+    /// Ambient occlusion.
+    pub occlusion: bool,
+    /// Some object is transparent.
+    pub refraction: bool,
+    /// Some object reflects and recursion > 0.
+    pub reflection: bool,
+    /// Lights to sample.
+    pub lights: bool,
+}
+
+impl Features {
+    fn decide(settings: &raystage_core::RenderSettings, lights: &[Light], surfaces: &[Surface]) -> Self {
+        let depth = settings.recursion > 0;
+        Self {
+            // As the original: silently off unless some light has a radius.
+            soft_shadows: settings.soft_shadows && lights.iter().any(|l| l.radius != 0.0),
+            occlusion: settings.occlusion.is_some(),
+            refraction: depth && surfaces.iter().any(|s| s.opacity > 0.0),
+            reflection: depth && surfaces.iter().any(|s| s.reflection > 0.0),
+            lights: !lights.is_empty(),
+        }
+    }
+}
+
+fn details(p: &PlanInput<'_>) -> Vec<String> {
+    let lights: Vec<Light> = p.world.query::<&Light>().iter().map(|(_, l)| *l).collect();
+    let surfaces: Vec<Surface> = p.world.query::<&Surface>().iter().map(|(_, s)| *s).collect();
+    let f = Features::decide(p.settings, &lights, &surfaces);
+    let onoff = |b: bool| if b { "on" } else { "off" };
+    vec![
+        format!(
+            "lights: {} ({} light{})",
+            onoff(f.lights),
+            lights.len(),
+            if lights.len() == 1 { "" } else { "s" }
+        ),
+        format!(
+            "soft shadows: {}{}",
+            onoff(f.soft_shadows),
+            if f.soft_shadows {
+                String::new()
+            } else if !p.settings.soft_shadows {
+                " (soft_shadows is false: one shadow ray per light)".into()
+            } else {
+                " (no light has a radius: one shadow ray per light)".into()
+            }
+        ),
+        format!(
+            "reflection: {}{}",
+            onoff(f.reflection),
+            if f.reflection {
+                ""
+            } else if p.settings.recursion == 0 {
+                " (recursion is 0)"
+            } else {
+                " (no object reflects)"
+            }
+        ),
+        format!(
+            "refraction: {}{}",
+            onoff(f.refraction),
+            if f.refraction {
+                ""
+            } else if p.settings.recursion == 0 {
+                " (recursion is 0)"
+            } else {
+                " (no object has opacity > 0)"
+            }
+        ),
+        format!(
+            "occlusion: {}{}",
+            onoff(f.occlusion),
+            if f.occlusion { "" } else { " (not enabled)" }
+        ),
+    ]
+}
+
+fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
+    let r = frame.resources;
+    let geometry = r.get::<SceneGeometry>().expect("planned after link");
+    let shading = r.get::<Shading>().expect("planned after link");
+    let lights = r.get::<Lights>().map_or(&[][..], |l| &l.0);
+    let surfaces: Vec<Surface> = shading.materials.iter().map(|m| m.surface).collect();
+    let features = Features::decide(frame.settings, lights, &surfaces);
+    let shader = Shader { geometry, shading, lights, features, settings: frame.settings };
+    let spp = frame.spp;
+    let mut counters = Counters::default();
+    for i in 0..tile.pixel_count() {
+        let pixel = tile.global_pixel(i);
+        for s in 0..spp {
+            let k = i * spp as usize + s as usize;
+            let mut state = SampleState {
+                rng: SampleStream::new(frame.settings.seed, pixel, s).at_dimension(2),
+                occlusion_calls: 0,
+                counters: &mut counters,
+            };
+            let ray = tile.rays[k];
+            let c = match &tile.hits[k] {
+                None => sky(&ray),
+                Some(hit) => shader.shade_hit(&ray, hit, frame.settings.recursion, &mut state),
+            };
+            let ok = c.is_finite();
+            if !ok {
+                counters.nonfinite_dropped += 1;
+            }
+            tile.samples.push(if ok { c } else { Rgb::ZERO });
+            tile.valid.push(ok);
+        }
+    }
+    tile.counters.add(&counters);
+}
+
+/// The legacy sky: `(1 - d.z, 1 - d.z, 1)` from the un-normalised direction.
+#[inline]
+#[must_use]
+pub fn sky(ray: &Ray) -> Rgb {
+    let g = 1.0 - ray.dir.z;
+    Rgb::new(g, g, 1.0)
+}
+
+struct SampleState<'a> {
+    rng: SampleStream,
+    occlusion_calls: u32,
+    counters: &'a mut Counters,
+}
+
+struct Shader<'a> {
+    geometry: &'a SceneGeometry,
+    shading: &'a Shading,
+    lights: &'a [Light],
+    features: Features,
+    settings: &'a raystage_core::RenderSettings,
+}
+
+/// A ray leaving `s` along `dir`, offset by the hit's error bound so it cannot re-hit it.
+#[inline]
+fn spawn(s: &SurfaceHit, dir: DVec3) -> Ray {
+    Ray::new(offset_ray_origin(s.p, s.p_error, s.n, dir), dir)
+}
+
+impl Shader<'_> {
+    fn cast(&self, ray: &Ray, depth: u32, st: &mut SampleState<'_>) -> Rgb {
+        match self.geometry.closest(ray, f64::INFINITY) {
+            None => sky(ray),
+            Some(hit) => self.shade_hit(ray, &hit, depth, st),
+        }
+    }
+
+    fn shade_hit(&self, ray: &Ray, hit: &SceneHit, depth: u32, st: &mut SampleState<'_>) -> Rgb {
+        let s = self.geometry.surface(ray, hit);
+        let m = &self.shading.materials[hit.object as usize];
+        let surface = &m.surface;
+        let d = ray.dir;
+        let mut col = Rgb::ZERO;
+        if surface.reflection < 1.0 {
+            let c = match m.texture {
+                None => m.color,
+                Some(t) => {
+                    st.counters.texture_lookups += 1;
+                    self.shading.textures[t as usize].eval(&s)
+                }
+            };
+            let l = if surface.unlit { Rgb::ONE } else { self.lighting(&s, d, st) };
+            col = c * l;
+        }
+        if depth > 0 && surface.reflection > 0.0 {
+            let r = d - 2.0 * d.dot(s.n) * s.n;
+            st.counters.reflection_rays += 1;
+            col += self.cast(&spawn(&s, r), depth - 1, st) * (surface.reflection * 0.75);
+        }
+        if depth > 0 && self.features.refraction && surface.opacity > 0.0 {
+            let t = refract(d, s.n, surface.refraction)
+                .unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
+            st.counters.refraction_rays += 1;
+            let through = self.cast(&spawn(&s, t), depth - 1, st);
+            col = (1.0 - surface.opacity) * col + surface.opacity * through;
+        }
+        if self.features.occlusion && !surface.unlit {
+            col *= 0.5 + self.occlusion(&s, d, st) / 2.0;
+        }
+        col
+    }
+
+    fn lighting(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> Rgb {
+        let mut b = self.settings.ambient;
+        let soft = self.features.soft_shadows;
+        for light in self.lights {
+            let n0 = if soft { 15 } else { 1 };
+            let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, 0.0f64);
+            for _ in 0..n0 {
+                let v = self.light_sample(s, d, light, soft, st);
+                sum += v;
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            let mut extra = 0u32;
+            if soft && hi > lo {
+                // The original's (int)(1000 * diff^4 / diff).
+                let diff = hi - lo;
+                extra = (1000.0 * diff * diff * diff) as u32;
+            }
+            for _ in 0..extra {
+                sum += self.light_sample(s, d, light, true, st);
+            }
+            b += light.color * light.intensity * (sum / f64::from(n0 + extra));
+        }
+        b
+    }
+
+    fn light_sample(
+        &self,
+        s: &SurfaceHit,
+        d: DVec3,
+        light: &Light,
+        random: bool,
+        st: &mut SampleState<'_>,
+    ) -> f64 {
+        st.counters.light_samples += 1;
+        let target = if random {
+            let r = light.radius;
+            let u = DVec3::new(st.rng.next_f64(), st.rng.next_f64(), st.rng.next_f64());
+            light.position + (u * 2.0 - 1.0) * r
+        } else {
+            light.position
+        };
+        let to_light = target - s.p;
+        let b = s.n.dot(to_light.normalize_or_zero());
+        let c = s.n.dot(d);
+        if (b < 0.0) == (c < 0.0) {
+            return 0.0; // the light is on the other side from the viewer
+        }
+        let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light);
+        st.counters.shadow_rays += 1;
+        if self.geometry.occluded(&Ray::new(origin, target - origin), 1.0) {
+            0.0
+        } else {
+            b.abs()
+        }
+    }
+
+    /// Legacy ambient occlusion (4.7, with the 2020 dialect's sample count and radius).
+    fn occlusion(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> f64 {
+        let o = self.settings.occlusion.expect("occlusion feature implies settings");
+        let th = o.radius;
+        let call = st.occlusion_calls;
+        st.occlusion_calls += 1;
+        // Uniform: the original reseeded per call index, so every pixel sees the same set.
+        let mut fixed = SampleStream::new(self.settings.seed ^ 0xa0_0c, 0, call);
+        let mut sum = 0.0;
+        for _ in 0..o.samples {
+            let rng = match o.method {
+                SampleMethod::Uniform => &mut fixed,
+                SampleMethod::Random => &mut st.rng,
+            };
+            let v = DVec3::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+            let mut dir = v.normalize_or_zero();
+            if dir == DVec3::ZERO {
+                dir = s.n;
+            }
+            if (s.n.dot(dir) < 0.0) == (s.n.dot(d) < 0.0) {
+                dir = -dir;
+            }
+            st.counters.occlusion_rays += 1;
+            let ray = spawn(s, dir);
+            sum += match self.geometry.closest(&ray, f64::INFINITY) {
+                Some(h2) => {
+                    let n2 = self.geometry.surface(&ray, &h2).n;
+                    (h2.hit.t * (1.0 - s.n.dot(n2))).min(th)
+                }
+                None => th,
+            };
+        }
+        (sum / f64::from(o.samples)).min(th) / th
+    }
+}
+
+/// Refracted direction for incident `d` (any length, kept) at a surface with normal `n` and
+/// interior index `ior`; `None` on total internal reflection. Entering when `d . n < 0`.
+#[must_use]
+pub fn refract(d: DVec3, n: DVec3, ior: f64) -> Option<DVec3> {
+    let len = d.length();
+    let wi = d / len;
+    let mut cos_i = -n.dot(wi);
+    let (mut nn, mut eta) = (n, 1.0 / ior); // eta = n_from / n_to
+    if cos_i < 0.0 {
+        cos_i = -cos_i;
+        nn = -n;
+        eta = ior;
+    }
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
+    if !(sin2_t < 1.0) {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).max(0.0).sqrt();
+    let t = eta * wi + (eta * cos_i - cos_t) * nn;
+    Some(t * len)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refract_index_one_is_straight() {
+        let d = DVec3::new(0.3, -0.2, -1.0);
+        let t = refract(d, DVec3::Z, 1.0).unwrap();
+        assert!((t - d).length() < 1e-12);
+    }
+
+    #[test]
+    fn refract_obeys_snell_and_tir() {
+        let d = DVec3::new(1.0, 0.0, -1.0); // 45 degrees onto z = 0 from above
+        let t = refract(d, DVec3::Z, 1.5).unwrap().normalize();
+        let sin_t = t.x.hypot(t.y);
+        assert!((sin_t * 1.5 - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+        // Leaving glass at 45 degrees: sin_t = 1.5 * 0.707 > 1, total internal reflection.
+        assert!(refract(DVec3::new(1.0, 0.0, 1.0), DVec3::Z, 1.5).is_none());
+    }
+}

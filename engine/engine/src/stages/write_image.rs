@@ -1,0 +1,41 @@
+//! `write-image`: the output file, written atomically.
+
+use std::path::Path;
+
+use crate::output::{ImageFormat, Quantized, encode_pfm, encode_png, encode_ppm, write_atomic};
+use crate::{Film, Need, Phase, Stage, StageContext, StageError};
+
+/// The stage.
+#[must_use]
+pub fn stage() -> Stage {
+    Stage::world("write-image", Phase::Output, run)
+        .about("write PPM (P6), PNG or PFM by the output's extension")
+        .needs(Need::Resource("quantized"))
+        .needs(Need::Condition {
+            what: "an output file",
+            check: |p| match &p.settings.output {
+                Some(o) => Ok(format!("to {o}")),
+                None => Err("no output file set".into()),
+            },
+        })
+        .writes(&["image-file"])
+}
+
+fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let path = Path::new(cx.settings.output.as_deref().expect("planned with an output"));
+    let format = ImageFormat::from_path(path).map_err(StageError::new)?;
+    let bytes = match format {
+        // D > 256 gives a valid 16-bit PPM (the legacy program wrote invalid files there).
+        ImageFormat::Ppm => encode_ppm(quantized(cx)?),
+        ImageFormat::Png => encode_png(quantized(cx)?).map_err(StageError::new)?,
+        ImageFormat::Pfm => {
+            let film = cx.resources.get::<Film>().ok_or_else(|| StageError::new("no film"))?;
+            encode_pfm(film)
+        }
+    };
+    write_atomic(path, &bytes).map_err(StageError::new)
+}
+
+fn quantized<'a>(cx: &'a StageContext<'_>) -> Result<&'a Quantized, StageError> {
+    cx.resources.get::<Quantized>().ok_or_else(|| StageError::new("no quantised image"))
+}

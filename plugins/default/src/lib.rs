@@ -1,0 +1,21 @@
+//! The default plugin set: every built-in shape and texture.
+
+use raystage_engine::{Engine, EngineBuilder, Plugin};
+
+/// Adds every built-in shape and texture plugin.
+pub struct DefaultPlugins;
+
+impl Plugin for DefaultPlugins {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.add_plugin_mut(&raystage_shapes::SpherePlugin)
+            .add_plugin_mut(&raystage_shapes::PlanePlugin)
+            .add_plugin_mut(&raystage_textures::SolidPlugin)
+            .add_plugin_mut(&raystage_textures::CheckerPlugin);
+    }
+}
+
+/// An engine with the default plugins.
+#[must_use]
+pub fn default_engine() -> Engine {
+    EngineBuilder::new().add_plugin(DefaultPlugins).build()
+}

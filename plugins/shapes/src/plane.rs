@@ -1,0 +1,168 @@
+//! Infinite planes. They have no bounds, so they stay outside any BVH.
+
+use raystage_core::float::gamma;
+use raystage_core::validate::check_point;
+use raystage_core::{DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
+use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
+use serde::{Deserialize, Serialize};
+
+/// Infinite plane component: a point on it and its normal (normalised when used; the
+/// normal's direction is the plane's "front" for the legacy model).
+///
+/// ```ron
+/// { "Plane": (point: (0, 0, 0), normal: (0, 0, 1)) }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plane {
+    /// A point on the plane.
+    pub point: DVec3,
+    /// Normal, any non-zero length.
+    pub normal: DVec3,
+}
+
+impl Validate for Plane {
+    fn validate(&self) -> Result<(), String> {
+        check_point("plane point", self.point)?;
+        check_point("plane normal", self.normal)?;
+        if self.normal.try_normalize().is_none() {
+            return Err("plane normal must be non-zero".into());
+        }
+        Ok(())
+    }
+}
+
+/// A plane prepared for intersection: unit normal and offset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneShape {
+    n: DVec3,
+    point: DVec3,
+    /// Tangent frame for planar texture coordinates (x and y for a z-up plane).
+    t1: DVec3,
+    t2: DVec3,
+}
+
+impl PlaneShape {
+    /// From the component; `None` for a zero normal.
+    #[must_use]
+    pub fn try_new(p: &Plane) -> Option<Self> {
+        let n = p.normal.try_normalize()?;
+        // Planar mapping "in x and y": world x/y for horizontal planes, else the plane's frame.
+        let (t1, t2) = if n.z.abs() > 0.999_999 {
+            (DVec3::X, DVec3::Y)
+        } else {
+            let t1 = DVec3::Z.cross(n).normalize();
+            (t1, n.cross(t1))
+        };
+        Some(Self { n, point: p.point, t1, t2 })
+    }
+}
+
+impl Shape for PlaneShape {
+    #[inline]
+    fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
+        let denom = ray.dir.dot(self.n);
+        let w = self.point - ray.origin;
+        let num = w.dot(self.n);
+        // The origin's signed distance is known only to within this: closer means "on it".
+        let num_err = gamma(4) * (self.point.abs() + ray.origin.abs()).dot(self.n.abs());
+        if !(num.abs() > num_err) {
+            return None;
+        }
+        let t = num / denom;
+        if t > 0.0 && t < t_max {
+            Some(ShapeHit { t, param: DVec2::ZERO, sub: 0 })
+        } else {
+            None
+        }
+    }
+
+    fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        let td = ray.dir * hit.t;
+        let p = ray.origin + td;
+        let p_error = gamma(7) * (ray.origin.abs() + td.abs()) + gamma(4) * self.point.abs();
+        SurfaceHit {
+            p,
+            p_error,
+            n: self.n,
+            shading_n: self.n,
+            uv: DVec2::new(p.dot(self.t1), p.dot(self.t2)),
+            uv_kind: UvKind::Planar,
+        }
+    }
+}
+
+/// Registers `Plane` and the `gather-planes` stage.
+pub struct PlanePlugin;
+
+impl Plugin for PlanePlugin {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.register_component::<Plane>("Plane");
+        b.add_stage(
+            Stage::world("gather-planes", Phase::Extract, gather)
+                .about("copy Plane components into a flat plane table (kept outside the BVH)")
+                .needs(Need::entities::<Plane>("Plane"))
+                .needs(Need::Resource("scene-tables"))
+                .writes(&["shape-table:plane"]),
+        );
+    }
+}
+
+fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    use raystage_engine::SceneTables;
+    let tables = cx
+        .resources
+        .get_mut::<SceneTables>()
+        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let mut table = raystage_core::ShapeTable::<PlaneShape>::new("plane");
+    for (e, plane) in tables.entities_with::<Plane>(cx.world) {
+        let shape = PlaneShape::try_new(&plane)
+            .ok_or_else(|| StageError::new("plane normal must be non-zero"))?;
+        table.push(shape, tables.object_of(e));
+    }
+    tables.shape_sets.push(Box::new(table));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use raystage_core::float::offset_ray_origin;
+
+    #[test]
+    fn hit_from_both_sides() {
+        let p = PlaneShape::try_new(&Plane { point: DVec3::ZERO, normal: DVec3::Z * 3.0 }).unwrap();
+        let h = p.intersect(&Ray::new(DVec3::new(0.0, 0.0, 2.0), -DVec3::Z), 1e9).unwrap();
+        assert!((h.t - 2.0).abs() < 1e-12);
+        assert!(p.intersect(&Ray::new(DVec3::new(0.0, 0.0, -2.0), DVec3::Z), 1e9).is_some());
+        assert!(p.intersect(&Ray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::X), 1e9).is_none());
+    }
+
+    proptest! {
+        #[test]
+        fn aimed_rays_hit_and_spawned_rays_do_not_rehit(
+            scale_exp in -3.0f64..5.0, far in 0.0f64..1e5, tx in -1.0f64..1.0, ty in -1.0f64..1.0,
+            ox in -1.0f64..1.0, oy in -1.0f64..1.0, oz in 0.05f64..1.0, nx in -1.0f64..1.0, ny in -1.0f64..1.0,
+        ) {
+            let s = 10f64.powf(scale_exp);
+            let n = DVec3::new(nx, ny, 1.0).normalize();
+            let base = DVec3::new(far, -far, far * 0.5);
+            let plane = PlaneShape::try_new(&Plane { point: base, normal: n }).unwrap();
+            let (t1, t2) = (plane.t1, plane.t2);
+            let target = base + (t1 * tx + t2 * ty) * s;
+            let origin = target + (t1 * ox + t2 * oy + n * oz) * s * 2.0;
+            let ray = Ray::new(origin, target - origin);
+            let h = plane.intersect(&ray, f64::INFINITY);
+            prop_assert!(h.is_some());
+            let sh = plane.surface(&ray, &h.unwrap());
+            let d = ray.dir;
+            let refl = d - 2.0 * d.dot(sh.n) * sh.n;
+            let o = offset_ray_origin(sh.p, sh.p_error, sh.n, refl);
+            prop_assert!(plane.intersect(&Ray::new(o, refl), f64::INFINITY).is_none(), "re-hit");
+            // Transmitted: continues through and does not hit again either.
+            let o = offset_ray_origin(sh.p, sh.p_error, sh.n, d);
+            prop_assert!(plane.intersect(&Ray::new(o, d), f64::INFINITY).is_none(), "re-hit through");
+        }
+    }
+}

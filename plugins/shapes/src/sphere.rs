@@ -1,0 +1,188 @@
+//! Spheres: robust intersection (Haines et al., RTG ch. 7) and re-projected hit points with
+//! error bounds (pbrt-v4).
+
+use raystage_core::float::gamma;
+use raystage_core::validate::{check_point, check_positive};
+use raystage_core::{
+    Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate,
+};
+use raystage_engine::tables::gather_shapes;
+use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
+use serde::{Deserialize, Serialize};
+
+/// Sphere component. Normals point outward, also seen from inside.
+///
+/// ```ron
+/// { "Sphere": (center: (0, 0, 1), radius: 1) }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sphere {
+    /// Centre.
+    pub center: DVec3,
+    /// Radius, > 0.
+    pub radius: f64,
+}
+
+impl Validate for Sphere {
+    fn validate(&self) -> Result<(), String> {
+        check_point("sphere center", self.center)?;
+        check_positive("sphere radius", self.radius)
+    }
+}
+
+impl Sphere {
+    /// The two roots of the ray's quadratic, ascending, without cancellation.
+    #[inline]
+    fn roots(&self, ray: &Ray) -> Option<(f64, f64, f64)> {
+        let f = ray.origin - self.center;
+        let d = ray.dir;
+        let a = d.length_squared();
+        let b2 = f.dot(d);
+        // Part of f perpendicular to the ray: the discriminant without b^2 - ac cancellation.
+        let fd = f - (b2 / a) * d;
+        let r = self.radius;
+        let disc = a * (r * r - fd.length_squared());
+        if !(disc >= 0.0) {
+            return None; // also NaN
+        }
+        let c = f.length_squared() - r * r;
+        let s = disc.sqrt();
+        let q = if b2 >= 0.0 { -s - b2 } else { s - b2 };
+        let (t0, t1) = if q == 0.0 { (0.0, 0.0) } else { (c / q, q / a) };
+        // Roots closer to 0 than this could be the surface the ray starts on: the origin's
+        // distance to the surface is known only to within the rounding of |f| and r.
+        let t_err = gamma(8) * (f.length() + r) / a.sqrt();
+        Some((t0.min(t1), t0.max(t1), t_err))
+    }
+}
+
+impl Shape for Sphere {
+    #[inline]
+    fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
+        let (t0, t1, t_err) = self.roots(ray)?;
+        let t = if t0 > t_err { t0 } else { t1 };
+        if t > t_err && t < t_max {
+            Some(ShapeHit { t, param: DVec2::ZERO, sub: 0 })
+        } else {
+            None
+        }
+    }
+
+    fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        let mut pl = ray.at(hit.t) - self.center;
+        // Re-project onto the sphere: the error is then a few ulps of |p|, not of |t d|.
+        pl *= self.radius / pl.length();
+        let p = self.center + pl;
+        let p_error = gamma(5) * pl.abs() + gamma(2) * (self.center.abs() + pl.abs());
+        let n = pl / self.radius;
+        SurfaceHit { p, p_error, n, shading_n: n, uv: spherical_uv(n), uv_kind: UvKind::Spherical }
+    }
+
+    fn bounds(&self) -> Option<Aabb> {
+        let r = DVec3::splat(self.radius);
+        Some(Aabb::from_corners(self.center - r, self.center + r))
+    }
+}
+
+/// Legacy sphere angles from the outward unit normal: `ax = atan2(n.y, n.x) / pi` in [0, 2),
+/// `ay = asin(|n.z|) / pi + 0.5`, mirrored below the equator. Returned as `(ax / 2, ay)`.
+#[must_use]
+pub fn spherical_uv(n: DVec3) -> DVec2 {
+    use std::f64::consts::PI;
+    let mut ax = n.y.atan2(n.x) / PI;
+    if ax < 0.0 {
+        ax += 2.0;
+    }
+    let mut ay = n.z.abs().min(1.0).asin() / PI + 0.5;
+    if n.z < 0.0 {
+        ay = 1.0 - ay;
+    }
+    DVec2::new(ax / 2.0, ay)
+}
+
+/// Registers `Sphere` and the `gather-spheres` stage.
+pub struct SpherePlugin;
+
+impl Plugin for SpherePlugin {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.register_component::<Sphere>("Sphere");
+        b.add_stage(
+            Stage::world("gather-spheres", Phase::Extract, gather)
+                .about("copy Sphere components into a flat sphere table")
+                .needs(Need::entities::<Sphere>("Sphere"))
+                .needs(Need::Resource("scene-tables"))
+                .writes(&["shape-table:sphere"]),
+        );
+    }
+}
+
+fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    gather_shapes::<Sphere>(cx, "sphere")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use raystage_core::float::offset_ray_origin;
+
+    fn unit_dir(theta: f64, phi: f64) -> DVec3 {
+        DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+    }
+
+    #[test]
+    fn hits_from_outside_and_inside() {
+        let s = Sphere { center: DVec3::ZERO, radius: 1.0 };
+        let h = s.intersect(&Ray::new(DVec3::new(0.0, 0.0, -5.0), DVec3::Z), f64::INFINITY).unwrap();
+        assert!((h.t - 4.0).abs() < 1e-12);
+        let h = s.intersect(&Ray::new(DVec3::ZERO, DVec3::Z * 2.0), f64::INFINITY).unwrap();
+        assert!((h.t - 0.5).abs() < 1e-12, "t in units of the direction");
+        let sh = s.surface(&Ray::new(DVec3::ZERO, DVec3::Z), &ShapeHit { t: 1.0, ..h });
+        assert!((sh.n - DVec3::Z).length() < 1e-12, "outward normal from inside");
+    }
+
+    #[test]
+    fn nan_and_zero_rays_miss() {
+        let s = Sphere { center: DVec3::ZERO, radius: 1.0 };
+        assert!(s.intersect(&Ray::new(DVec3::NAN, DVec3::Z), 1e9).is_none());
+        assert!(s.intersect(&Ray::new(DVec3::new(0.0, 0.0, -5.0), DVec3::ZERO), 1e9).is_none());
+    }
+
+    #[test]
+    fn huge_sphere_tangent_precision() {
+        // A 1e5-radius ground sphere: a ray straight down from 1 unit above must hit at t = 1.
+        let s = Sphere { center: DVec3::new(0.0, 0.0, -1e5), radius: 1e5 };
+        let h = s.intersect(&Ray::new(DVec3::new(0.0, 0.0, 1.0), -DVec3::Z), 1e9).unwrap();
+        assert!((h.t - 1.0).abs() < 1e-9, "t = {}", h.t);
+    }
+
+    proptest! {
+        #[test]
+        fn aimed_rays_hit_and_spawned_rays_do_not_rehit(
+            scale_exp in -3.0f64..5.0, cx in -1e3f64..1e3, cy in -1e3f64..1e3,
+            theta in 0.01f64..3.13, phi in 0.0f64..6.28, theta2 in 0.01f64..3.13, phi2 in 0.0f64..6.28,
+        ) {
+            let r = 10f64.powf(scale_exp);
+            let center = DVec3::new(cx, cy, 0.0) * r;
+            let s = Sphere { center, radius: r };
+            let target = center + unit_dir(theta, phi) * r;
+            let origin = center + unit_dir(theta2, phi2) * r * 3.0;
+            let ray = Ray::new(origin, target - origin);
+            let h = s.intersect(&ray, f64::INFINITY);
+            prop_assert!(h.is_some(), "aimed ray missed");
+            let h = h.unwrap();
+            let sh = s.surface(&ray, &h);
+            // Reflected ray leaves outward: it must not hit the sphere again.
+            let d = ray.dir;
+            let refl = d - 2.0 * d.dot(sh.n) * sh.n;
+            let o = offset_ray_origin(sh.p, sh.p_error, sh.n, refl);
+            prop_assert!(s.intersect(&Ray::new(o, refl), f64::INFINITY).is_none(), "re-hit");
+            // A ray going inward from the hit must hit the far side, not the near side again.
+            let inward = -sh.n + unit_dir(theta, phi2) * 0.3;
+            let o = offset_ray_origin(sh.p, sh.p_error, sh.n, inward);
+            let h2 = s.intersect(&Ray::new(o, inward), f64::INFINITY);
+            prop_assert!(h2.is_some_and(|h2| h2.t * inward.length() > r * 0.1), "self-hit inward");
+        }
+    }
+}

@@ -1,0 +1,124 @@
+//! The legacy checker: 3-D parity on planes and other shapes, angular cells on spheres.
+
+use raystage_core::validate::{check_color, check_positive};
+use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
+use raystage_engine::tables::TextureBinding;
+use raystage_engine::{
+    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+};
+use serde::{Deserialize, Serialize};
+
+/// Checker texture component: `color` where the legacy parity rule flips, `color2` elsewhere.
+///
+/// ```ron
+/// { "Plane": (point: (0, 0, 0), normal: (0, 0, 1)),
+///   "Checker": (color: (0.1, 0.1, 0.1), color2: (1, 1, 1), scale: 2) }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checker {
+    /// Colour of flipped cells.
+    pub color: Rgb,
+    /// Colour of the other cells.
+    pub color2: Rgb,
+    /// Cell size (world units; on spheres, units of pi radians).
+    #[serde(default = "one")]
+    pub scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Validate for Checker {
+    fn validate(&self) -> Result<(), String> {
+        check_color("checker color", self.color)?;
+        check_color("checker color2", self.color2)?;
+        check_positive("checker scale", self.scale)
+    }
+}
+
+/// C's `(int)` truncation then `% 2 != 0`, as the original computed parity.
+#[inline]
+fn odd(x: f64) -> bool {
+    // Saturating cast (Rust) equals C truncation for every value that fits an int.
+    (x as i64) % 2 != 0
+}
+
+impl Checker {
+    /// The legacy 3-D rule: per axis, flip if `(int)((p + 0.001) / scale)` is odd, and flip
+    /// again if `p < 0.001`.
+    #[must_use]
+    pub fn parity_3d(&self, p: raystage_core::DVec3) -> bool {
+        let mut flip = false;
+        for i in 0..3 {
+            if odd((p[i] + 0.001) / self.scale) {
+                flip = !flip;
+            }
+            if p[i] < 0.001 {
+                flip = !flip;
+            }
+        }
+        flip
+    }
+
+    /// The legacy sphere rule on the angles `ax` in [0, 2) and `ay` in [0, 1].
+    #[must_use]
+    pub fn parity_angular(&self, ax: f64, ay: f64) -> bool {
+        odd((ax + 0.001) / self.scale) ^ odd((ay + 0.001) / self.scale)
+    }
+}
+
+impl Texture for Checker {
+    fn eval(&self, hit: &SurfaceHit) -> Rgb {
+        let flip = match hit.uv_kind {
+            UvKind::Spherical => self.parity_angular(hit.uv.x * 2.0, hit.uv.y),
+            _ => self.parity_3d(hit.p),
+        };
+        if flip { self.color } else { self.color2 }
+    }
+}
+
+/// Registers `Checker` and the `gather-checker` stage.
+pub struct CheckerPlugin;
+
+impl Plugin for CheckerPlugin {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.register_component::<Checker>("Checker");
+        b.add_stage(
+            Stage::world("gather-checker", Phase::Extract, gather)
+                .about("bind Checker textures to their objects")
+                .needs(Need::entities::<Checker>("Checker"))
+                .needs(Need::Resource("scene-tables"))
+                .writes(&["texture:checker"]),
+        );
+    }
+}
+
+fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let tables = cx
+        .resources
+        .get_mut::<SceneTables>()
+        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    for (e, c) in tables.entities_with::<Checker>(cx.world) {
+        let slot = tables.add_texture(Box::new(c));
+        tables.texture_of.insert(e, TextureBinding::Slot(slot));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use raystage_core::DVec3;
+
+    #[test]
+    fn parity_matches_the_legacy_rule() {
+        let c = Checker { color: Rgb::ZERO, color2: Rgb::ONE, scale: 2.0 };
+        // x in [0.001, 2): even cell; z = 0 < 0.001 flips once; y = 0.5 even.
+        assert!(c.parity_3d(DVec3::new(0.5, 0.5, 0.0)));
+        assert!(!c.parity_3d(DVec3::new(2.5, 0.5, 0.0)));
+        // Negative coordinates flip by the "< 0.001" rule (not a true checker: as the original).
+        assert!(!c.parity_3d(DVec3::new(-0.5, 0.5, 0.0)));
+    }
+}

@@ -1,0 +1,54 @@
+//! A constant colour. Folded into the material at link time: no per-hit lookup.
+
+use raystage_core::validate::check_color;
+use raystage_core::{Rgb, Validate};
+use raystage_engine::tables::TextureBinding;
+use raystage_engine::{
+    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+};
+use serde::{Deserialize, Serialize};
+
+/// Solid colour texture component.
+///
+/// ```ron
+/// { "Sphere": (center: (0, 0, 1), radius: 1), "Solid": (color: (1, 0.5, 0)) }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solid {
+    /// Linear colour, >= 0.
+    pub color: Rgb,
+}
+
+impl Validate for Solid {
+    fn validate(&self) -> Result<(), String> {
+        check_color("solid color", self.color)
+    }
+}
+
+/// Registers `Solid` and the `gather-solid` stage.
+pub struct SolidPlugin;
+
+impl Plugin for SolidPlugin {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.register_component::<Solid>("Solid");
+        b.add_stage(
+            Stage::world("gather-solid", Phase::Extract, gather)
+                .about("bind Solid colours to their objects (folded into materials)")
+                .needs(Need::entities::<Solid>("Solid"))
+                .needs(Need::Resource("scene-tables"))
+                .writes(&["texture:solid"]),
+        );
+    }
+}
+
+fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let tables = cx
+        .resources
+        .get_mut::<SceneTables>()
+        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    for (e, s) in tables.entities_with::<Solid>(cx.world) {
+        tables.texture_of.insert(e, TextureBinding::Constant(s.color));
+    }
+    Ok(())
+}

@@ -1,0 +1,178 @@
+//! `raystage`: render, plan and inspect scenes.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use raystage::load_scene;
+use raystage_engine::{Engine, RunReport};
+
+#[derive(Parser)]
+#[command(name = "raystage", version, about = "A ray tracer built as an ECS-structured modular engine")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (RON or legacy .nic) to PPM, PNG or PFM.
+    Render {
+        /// Scene file.
+        scene: PathBuf,
+        /// Output image; the extension picks the format (.ppm, .png, .pfm).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Seed of every random stream (overrides the scene's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// No progress bar and no summary.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Show which stages run for a scene, and why the others are skipped.
+    Plan {
+        /// Scene file.
+        scene: PathBuf,
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List every registered stage: phase, plugin, needs, writes.
+    Stages,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn engine() -> Engine {
+    raystage_plugins::default_engine()
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render { scene, output, threads, seed, quiet } => {
+            render(&scene, output, threads, seed, quiet)
+        }
+        Command::Plan { scene, json } => {
+            let mut e = engine();
+            load_scene(&mut e, &scene)?;
+            let plan = e.plan();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&plan)?);
+            } else {
+                print!("{plan}");
+            }
+            Ok(())
+        }
+        Command::Stages => {
+            let e = engine();
+            for s in e.stages() {
+                let needs: Vec<String> = s.needs.iter().map(|n| n.describe()).collect();
+                println!(
+                    "{:<10} {:<22} plugin {:<14} needs [{}] writes [{}]\n{:<33}{}",
+                    s.phase.name(),
+                    s.name,
+                    s.plugin,
+                    needs.join(", "),
+                    s.writes.join(", "),
+                    "",
+                    s.about
+                );
+            }
+            Ok(())
+        }
+    }
+}
+
+fn default_output(scene: &Path) -> PathBuf {
+    let stem = scene.file_stem().map_or("out".into(), |s| s.to_string_lossy().into_owned());
+    PathBuf::from(format!("{stem}.ppm"))
+}
+
+fn render(
+    scene: &Path,
+    output: Option<PathBuf>,
+    threads: Option<usize>,
+    seed: Option<u64>,
+    quiet: bool,
+) -> Result<()> {
+    let mut e = engine();
+    load_scene(&mut e, scene)?;
+    let out = output
+        .or_else(|| e.settings().output.as_ref().map(PathBuf::from))
+        .unwrap_or_else(|| default_output(scene));
+    raystage_engine::output::ImageFormat::from_path(&out).map_err(anyhow::Error::msg)?;
+    e.settings_mut().output = Some(out.to_string_lossy().into_owned());
+    if let Some(s) = seed {
+        e.settings_mut().seed = s;
+    }
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} bands {elapsed} eta {eta}")
+                .expect("static template"),
+        );
+        bar
+    });
+    if let Some(bar) = &bar {
+        let bar = bar.clone();
+        e.set_progress(Some(Arc::new(move |done, total| {
+            bar.set_length(total);
+            bar.set_position(done);
+        })));
+    }
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().context("cannot start worker threads")?;
+    let report = pool.install(|| e.run())?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if !quiet {
+        print_summary(&report, &out, pool.current_num_threads());
+    }
+    Ok(())
+}
+
+fn print_summary(r: &RunReport, out: &Path, threads: usize) {
+    let c = &r.counters;
+    println!("wrote {}", out.display());
+    println!(
+        "resolution {}x{}, {} samples/pixel, {} threads",
+        r.width, r.height, r.samples_per_pixel, threads
+    );
+    println!(
+        "rays cast {} (camera {}, shadow {}, reflection {}, refraction {}, occlusion {})",
+        c.total_rays(),
+        c.camera_rays,
+        c.shadow_rays,
+        c.reflection_rays,
+        c.refraction_rays,
+        c.occlusion_rays
+    );
+    if c.nonfinite_dropped > 0 {
+        println!("dropped {} non-finite samples", c.nonfinite_dropped);
+    }
+    println!("wall time {:.3} s", r.wall_seconds);
+    for t in &r.stage_times {
+        println!("  {:<10} {:<22} {:>9.3} ms", t.phase, t.stage, t.seconds * 1e3);
+    }
+}
