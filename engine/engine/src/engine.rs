@@ -101,6 +101,7 @@ impl EngineBuilder {
             settings: RenderSettings::default(),
             resources: Resources::default(),
             progress: None,
+            source: SceneSource::default(),
         }
     }
 }
@@ -163,6 +164,31 @@ pub struct Engine {
     settings: RenderSettings,
     resources: Resources,
     progress: Option<Progress>,
+    source: SceneSource,
+}
+
+/// Where the scene came from: stages resolve relative paths (textures, meshes) against `dir`.
+/// Always present in [`Resources`] during a run.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SceneSource {
+    /// The scene file, if it came from one.
+    pub path: Option<std::path::PathBuf>,
+    /// Directory that relative paths in the scene are resolved against (then the working
+    /// directory).
+    pub dir: std::path::PathBuf,
+}
+
+impl SceneSource {
+    /// Resolves `name` against the scene's directory, then the working directory; `Err` lists
+    /// every place tried.
+    pub fn resolve(&self, name: &str) -> Result<std::path::PathBuf, Vec<std::path::PathBuf>> {
+        let p = Path::new(name);
+        if p.is_absolute() {
+            return if p.is_file() { Ok(p.to_path_buf()) } else { Err(vec![p.to_path_buf()]) };
+        }
+        let tried = vec![self.dir.join(p), p.to_path_buf()];
+        tried.iter().find(|c| c.is_file()).cloned().ok_or(tried)
+    }
 }
 
 impl Engine {
@@ -230,7 +256,31 @@ impl Engine {
         self.world = scene.world;
         self.settings = scene.settings;
         self.resources = Resources::default();
+        self.set_source(path);
         Ok(())
+    }
+
+    /// Replaces world and settings (scenes built in code or by a converter); `path` is the
+    /// file they came from, for resolving relative paths.
+    pub fn set_scene(&mut self, world: World, settings: RenderSettings, path: Option<&Path>) {
+        self.world = world;
+        self.settings = settings;
+        self.resources = Resources::default();
+        match path {
+            Some(p) => self.set_source(p),
+            None => self.source = SceneSource::default(),
+        }
+    }
+
+    fn set_source(&mut self, path: &Path) {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        self.source = SceneSource { path: Some(path.to_path_buf()), dir };
+    }
+
+    /// Where the current scene came from.
+    #[must_use]
+    pub fn source(&self) -> &SceneSource {
+        &self.source
     }
 
     /// Decides what runs for the current scene.
@@ -268,6 +318,7 @@ impl Engine {
         let last = stop.unwrap_or(stages.len().saturating_sub(1));
         let runs = |i: usize| i <= last && plan.entries[i].run;
         self.resources = Resources::default();
+        self.resources.insert(self.source.clone());
         let mut times = Vec::new();
         let mut counters = Counters::default();
         let spp = self.settings.samples_per_pixel();

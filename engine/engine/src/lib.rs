@@ -25,7 +25,7 @@ pub mod stages;
 pub mod stats;
 pub mod tables;
 
-pub use engine::{Engine, EngineBuilder, RunReport};
+pub use engine::{Engine, EngineBuilder, RunReport, SceneSource};
 pub use error::{EngineError, SceneError, StageError};
 pub use film::Film;
 pub use frame::{FrameContext, Tile};
