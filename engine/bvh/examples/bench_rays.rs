@@ -1,15 +1,17 @@
 //! `cargo run --release -p raystage-bvh --example bench_rays -- MESH.obj RAYS.bin
-//! [--threads N] [--repeat R] [--hits OUT.bin]`: build time, bytes/triangle, Mrays/s.
+//! [--threads N] [--repeat R] [--hits OUT.bin] [--count]`: build time, bytes/triangle, Mrays/s.
 
 use raystage_bvh::{bench, rayfile};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let (mut pos, mut threads, mut repeat, mut hits_out) = (Vec::new(), 1usize, 5usize, None);
+    let (mut pos, mut threads, mut repeat, mut hits_out, mut count) =
+        (Vec::new(), 1usize, 5usize, None, false);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--threads" => threads = args.next().ok_or("--threads N")?.parse()?,
             "--repeat" => repeat = args.next().ok_or("--repeat R")?.parse()?,
+            "--count" => count = true,
             "--hits" => hits_out = Some(args.next().ok_or("--hits OUT.bin")?),
             _ => pos.push(a),
         }
@@ -21,7 +23,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     };
     let (v, f) = bench::load_obj(mesh)?;
-    let rays = rayfile::read_rays(rays)?;
+    let mut rays = rayfile::read_rays(rays)?;
+    if std::env::var("RS_SORT").is_ok() {
+        rays.sort_by_key(|r| {
+            let a = r.dir.abs();
+            let kz = if a.x > a.y {
+                if a.x > a.z { 0 } else { 2 }
+            } else if a.y > a.z {
+                1
+            } else {
+                2
+            };
+            kz * 8
+                + (r.dir.x < 0.0) as u32 * 4
+                + (r.dir.y < 0.0) as u32 * 2
+                + (r.dir.z < 0.0) as u32
+        });
+    }
     let r = bench::bench_rays(&v, &f, &rays, threads, repeat)?;
     let s = &r.stats;
     println!(
@@ -45,6 +63,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         runs.join(" "),
         100.0 * r.hit_fraction
     );
+    if count {
+        use raystage_bvh::{TraversalCounters, TriangleBvh};
+        let bvh = TriangleBvh::build(&v, &f)?;
+        let mut c = TraversalCounters::default();
+        for r in &rays {
+            let _ = bvh.intersect_counted(r, f32::INFINITY, &mut c);
+        }
+        let n = rays.len().max(1) as f64;
+        println!(
+            "ours: per ray {:.2} nodes visited, {:.2} triangles tested",
+            c.nodes_visited as f64 / n,
+            c.triangles_tested as f64 / n
+        );
+    }
     if let Some(p) = hits_out {
         rayfile::write_hits(&p, &r.hits)?;
     }

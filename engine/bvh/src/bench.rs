@@ -172,3 +172,27 @@ pub fn bench_rays(
         })
     })
 }
+
+/// One level of midpoint subdivision: every triangle into four by its edge
+/// midpoints. Midpoints are shared by the two triangles of an edge (keyed by
+/// the sorted vertex pair), so a watertight mesh stays watertight. New vertices
+/// are appended to `positions`.
+#[must_use]
+pub fn subdivide_midpoint(positions: &mut Vec<Vec3>, triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    use std::collections::HashMap;
+    let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3 / 2);
+    let mut midpoint = |a: u32, b: u32, v: &mut Vec<Vec3>| -> u32 {
+        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            v.push(0.5 * (v[a as usize] + v[b as usize]));
+            (v.len() - 1) as u32
+        })
+    };
+    let mut out = Vec::with_capacity(triangles.len() * 4);
+    for &[a, b, c] in triangles {
+        let ab = midpoint(a, b, positions);
+        let bc = midpoint(b, c, positions);
+        let ca = midpoint(c, a, positions);
+        out.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    out
+}

@@ -73,6 +73,8 @@ pub struct TriangleBvh {
     pub(crate) bounds: Aabb,
     /// Input triangles dropped by the validity filter.
     pub(crate) skipped: usize,
+    /// Traverse with the AVX2 copy of the kernels (detected at build time).
+    pub(crate) avx2: bool,
 }
 
 /// Largest leaf the builder makes (bounded even for a million copies of one triangle).
@@ -116,7 +118,10 @@ impl TriangleBvh {
             prims,
             BuildParams {
                 max_leaf: MAX_LEAF,
-                trav_cost: 1.0,
+                trav_cost: std::env::var("RS_TRAV")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(1.0),
             },
         );
         let mut bvh = TriangleBvh {
@@ -124,6 +129,7 @@ impl TriangleBvh {
             tris: Vec::with_capacity(tree.order.len()),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             skipped,
+            avx2: detect_avx2(),
         };
         if !tree.nodes.is_empty() {
             let src = |i: u32| -> [[f32; 3]; 3] {
@@ -213,5 +219,17 @@ impl TriangleBvh {
     #[must_use]
     pub fn stats(&self) -> BvhStats {
         crate::stats::compute(self)
+    }
+}
+
+fn detect_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::env::var_os("RAYSTAGE_BVH_NO_AVX2").is_none()
+            && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }

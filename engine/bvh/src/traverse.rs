@@ -4,6 +4,8 @@
 //! triangle test's permutation is compile-time), closest vs any hit, and
 //! whether to count work (the counting copy costs the normal path nothing).
 
+use std::mem::MaybeUninit;
+
 use crate::build::MAX_DEPTH;
 use crate::node::{LEAF_BIT, TriangleBvh};
 use crate::ray::{PreparedRay, Ray};
@@ -32,7 +34,7 @@ pub struct TraversalCounters {
 }
 
 /// Each level pops one entry and pushes at most four, so `3 * depth + 1` entries suffice.
-const STACK_SIZE: usize = 3 * MAX_DEPTH as usize + 4;
+const STACK_SIZE: usize = 3 * MAX_DEPTH as usize + 8;
 
 impl TriangleBvh {
     /// The closest hit with `0 < t <= t_max`, or None. Invalid rays (non-finite
@@ -84,6 +86,11 @@ impl TriangleBvh {
             return None;
         }
         let r = PreparedRay::new(ray);
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only when the CPU reports AVX2 (see `build`).
+            return unsafe { self.dispatch_avx2::<ANY, COUNT>(&r, t_max, c) };
+        }
         match r.kz {
             0 => self.traverse::<0, ANY, COUNT>(&r, t_max, c),
             1 => self.traverse::<1, ANY, COUNT>(&r, t_max, c),
@@ -91,14 +98,36 @@ impl TriangleBvh {
         }
     }
 
+    /// The same traversal compiled for AVX2 (VEX 3-operand forms, fewer moves),
+    /// chosen at run time, so no build flags are needed. Results are bit-identical:
+    /// Rust never contracts a*b+c into an FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn dispatch_avx2<const ANY: bool, const COUNT: bool>(
+        &self,
+        r: &PreparedRay,
+        t_max: f32,
+        c: &mut TraversalCounters,
+    ) -> Option<TriHit> {
+        match r.kz {
+            0 => self.traverse::<0, ANY, COUNT>(r, t_max, c),
+            1 => self.traverse::<1, ANY, COUNT>(r, t_max, c),
+            _ => self.traverse::<2, ANY, COUNT>(r, t_max, c),
+        }
+    }
+
+    #[inline(always)]
     fn traverse<const KZ: usize, const ANY: bool, const COUNT: bool>(
         &self,
         r: &PreparedRay,
         t_max: f32,
         counters: &mut TraversalCounters,
     ) -> Option<TriHit> {
-        let mut stack = [(0u32, 0.0f32); STACK_SIZE];
-        let mut sp = 1usize; // root (node 0) at t = 0
+        // Uninitialised: only entries below `sp` are ever read, and each was written.
+        // Zeroing 2.3 KB per ray cost ~3% of the run time.
+        let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
+        stack[0].write(1 << 32); // root (node 0) at t = +0 (key = bits + 1)
+        let mut sp = 1usize;
         let mut closest = t_max;
         let mut best: Option<TriHit> = None;
         let (nx, ny, nz) = (r.near[0] as usize, r.near[1] as usize, r.near[2] as usize);
@@ -106,7 +135,12 @@ impl TriangleBvh {
         let o = r.org;
         while sp > 0 {
             sp -= 1;
-            let (item, t_enter) = stack[sp];
+            debug_assert!(sp < STACK_SIZE);
+            // SAFETY: entries 0..sp+1 have been written (the root above, and
+            // every push writes the slots it adds to sp).
+            let entry = unsafe { stack[sp].assume_init() };
+            let item = entry as u32;
+            let t_enter = f32::from_bits(((entry >> 32) as u32).wrapping_sub(1));
             if t_enter > closest {
                 continue;
             }
@@ -156,27 +190,71 @@ impl TriangleBvh {
                 tn[k] = t0;
                 hit[k] = t0 <= t1;
             }
-            // Push hit children far-to-near so the nearest is popped first.
-            let mut list = [(0u32, 0.0f32); 4];
+            // Push hit children far-to-near so the nearest is popped first,
+            // branch-free (random rays made the branchy insertion sort mispredict):
+            // key = entry distance bits + 1 for a hit (t >= +0, so its bits sort
+            // like the value), 0 for a miss; a descending sorting network on
+            // (key << 32 | child) puts the n hits first, nearest last.
+            let mut e = [0u64; 4];
             let mut n = 0;
             for k in 0..4 {
+                let key = if hit[k] {
+                    u64::from(tn[k].to_bits()) + 1
+                } else {
+                    0
+                };
+                e[k] = (key << 32) | u64::from(node.child[k]);
+                n += usize::from(hit[k]);
                 if hit[k] {
-                    // Insertion sort, descending by entry distance.
-                    let e = (node.child[k], tn[k]);
-                    let mut j = n;
-                    while j > 0 && list[j - 1].1 < e.1 {
-                        list[j] = list[j - 1];
-                        j -= 1;
-                    }
-                    list[j] = e;
-                    n += 1;
+                    self.prefetch(node.child[k]);
                 }
             }
-            stack[sp..sp + n].copy_from_slice(&list[..n]);
+            cswap(&mut e, 0, 1);
+            cswap(&mut e, 2, 3);
+            cswap(&mut e, 0, 2);
+            cswap(&mut e, 1, 3);
+            cswap(&mut e, 1, 2);
+            // Fixed-size copy; slots beyond sp + n are scratch (STACK_SIZE has room).
+            for (slot, e) in stack[sp..sp + 4].iter_mut().zip(e) {
+                slot.write(e);
+            }
             sp += n;
         }
         best
     }
+}
+
+impl TriangleBvh {
+    /// Starts loading a child that will be visited (memory-level parallelism:
+    /// for incoherent rays most node loads miss the L2 cache).
+    #[inline(always)]
+    fn prefetch(&self, child: u32) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let p: *const i8 = if child & LEAF_BIT != 0 {
+                self.tris
+                    .as_ptr()
+                    .wrapping_add((child & !LEAF_BIT) as usize)
+                    .cast()
+            } else {
+                self.nodes.as_ptr().wrapping_add(child as usize).cast()
+            };
+            // SAFETY: a prefetch is a hint that never faults, even for a bad address.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(p);
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+            }
+        }
+    }
+}
+
+/// Orders `e[i] >= e[j]` (compiles to conditional moves).
+#[inline(always)]
+fn cswap(e: &mut [u64; 4], i: usize, j: usize) {
+    let (a, b) = (e[i], e[j]);
+    e[i] = a.max(b);
+    e[j] = a.min(b);
 }
 
 /// `max` that keeps `acc` when `x` is NaN (`0 * inf` on a slab plane).

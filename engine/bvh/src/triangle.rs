@@ -29,6 +29,10 @@ pub(crate) struct TriRecord {
 /// Precondition (checked at build): the triangle is not degenerate, i.e.
 /// `|(p2-p0)×(p1-p0)|² > 0` and all coordinates are finite and below 1.844e18.
 #[inline(always)]
+#[allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "`!(x > y)` is the NaN-safe form: it rejects NaN (robustness.md case 14)"
+)]
 pub(crate) fn intersect_wt<const KZ: usize>(
     r: &PreparedRay,
     tri: &[[f32; 3]; 3],
