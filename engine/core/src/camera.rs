@@ -82,8 +82,13 @@ impl Camera {
         if !(self.zoom.is_finite() && self.zoom > 0.0) {
             return Err(CameraError::Zoom);
         }
-        let w = self.direction.try_normalize().ok_or(CameraError::Direction)?;
-        let u = DVec3::new(-w.y, w.x, 0.0).try_normalize().ok_or(CameraError::Direction)?;
+        let w = self
+            .direction
+            .try_normalize()
+            .ok_or(CameraError::Direction)?;
+        let u = DVec3::new(-w.y, w.x, 0.0)
+            .try_normalize()
+            .ok_or(CameraError::Direction)?;
         let v = w.cross(u).try_normalize().ok_or(CameraError::Direction)?;
         Ok(CameraBasis {
             eye: self.origin,
@@ -109,13 +114,24 @@ impl CameraBasis {
     }
 }
 
+impl crate::Validate for Camera {
+    fn validate(&self) -> Result<(), String> {
+        crate::validate::check_point("camera origin", self.origin)?;
+        self.try_basis(1, 1).map(|_| ()).map_err(|e| e.to_string())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn centre_ray_looks_along_direction() {
-        let cam = Camera { origin: DVec3::ZERO, direction: DVec3::new(0.0, 2.0, 0.0), zoom: 1.0 };
+        let cam = Camera {
+            origin: DVec3::ZERO,
+            direction: DVec3::new(0.0, 2.0, 0.0),
+            zoom: 1.0,
+        };
         let b = cam.try_basis(640, 480).unwrap();
         let r = b.ray(320.0, 240.0);
         assert!((r.dir - DVec3::Y).length() < 1e-12);
@@ -127,17 +143,18 @@ mod tests {
     #[test]
     fn degenerate_cameras_are_errors() {
         for d in [DVec3::ZERO, DVec3::Z, -DVec3::Z * 3.0, DVec3::NAN] {
-            let cam = Camera { origin: DVec3::ZERO, direction: d, zoom: 1.0 };
+            let cam = Camera {
+                origin: DVec3::ZERO,
+                direction: d,
+                zoom: 1.0,
+            };
             assert_eq!(cam.try_basis(4, 4), Err(CameraError::Direction));
         }
-        let cam = Camera { origin: DVec3::ZERO, direction: DVec3::Y, zoom: 0.0 };
+        let cam = Camera {
+            origin: DVec3::ZERO,
+            direction: DVec3::Y,
+            zoom: 0.0,
+        };
         assert_eq!(cam.try_basis(4, 4), Err(CameraError::Zoom));
-    }
-}
-
-impl crate::Validate for Camera {
-    fn validate(&self) -> Result<(), String> {
-        crate::validate::check_point("camera origin", self.origin)?;
-        self.try_basis(1, 1).map(|_| ()).map_err(|e| e.to_string())
     }
 }

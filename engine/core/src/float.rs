@@ -28,7 +28,10 @@ pub fn difference_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
 #[inline]
 #[must_use]
 pub fn offset_ray_origin(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DVec3 {
-    debug_assert!(p_err.cmpge(DVec3::ZERO).all(), "error bounds are non-negative");
+    debug_assert!(
+        p_err.cmpge(DVec3::ZERO).all(),
+        "error bounds are non-negative"
+    );
     let d = n.abs().dot(p_err);
     let mut off = n * d;
     if w.dot(n) < 0.0 {

@@ -27,8 +27,15 @@ impl SampleStream {
     #[must_use]
     pub fn new(seed: u64, pixel: u64, sample: u32) -> Self {
         let key = mix64(seed ^ mix64(pixel.wrapping_add(0x9e37_79b9_7f4a_7c15)))
-            ^ mix64((sample as u64).wrapping_mul(0xd1b5_4a32_d192_ed03).wrapping_add(1));
-        Self { key: mix64(key), dim: 0 }
+            ^ mix64(
+                (sample as u64)
+                    .wrapping_mul(0xd1b5_4a32_d192_ed03)
+                    .wrapping_add(1),
+            );
+        Self {
+            key: mix64(key),
+            dim: 0,
+        }
     }
 
     /// The same stream restarted at dimension `dim` (for purposes with fixed dimension slots).

@@ -31,7 +31,11 @@ pub struct Occlusion {
 
 impl Default for Occlusion {
     fn default() -> Self {
-        Self { samples: 25, radius: 1.0, method: SampleMethod::Random }
+        Self {
+            samples: 25,
+            radius: 1.0,
+            method: SampleMethod::Random,
+        }
     }
 }
 
@@ -90,6 +94,8 @@ impl RenderSettings {
     /// Samples per pixel, `N * N` (at least 1).
     #[must_use]
     pub fn samples_per_pixel(&self) -> u32 {
-        self.supersample.max(1).saturating_mul(self.supersample.max(1))
+        self.supersample
+            .max(1)
+            .saturating_mul(self.supersample.max(1))
     }
 }

@@ -61,7 +61,11 @@ impl<S: Shape> ShapeTable<S> {
     /// An empty table for shapes of kind `kind`.
     #[must_use]
     pub fn new(kind: &'static str) -> Self {
-        Self { kind, shapes: Vec::new(), objects: Vec::new() }
+        Self {
+            kind,
+            shapes: Vec::new(),
+            objects: Vec::new(),
+        }
     }
 
     /// Adds a shape belonging to scene object `object`.

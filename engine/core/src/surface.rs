@@ -24,7 +24,12 @@ pub struct Surface {
 
 impl Default for Surface {
     fn default() -> Self {
-        Self { reflection: 0.0, opacity: 0.0, refraction: 1.0, unlit: false }
+        Self {
+            reflection: 0.0,
+            opacity: 0.0,
+            refraction: 1.0,
+            unlit: false,
+        }
     }
 }
 

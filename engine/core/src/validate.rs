@@ -19,7 +19,9 @@ pub fn check_point(what: &str, v: glam::DVec3) -> Result<(), String> {
         return Err(format!("{what} must be finite, got {v}"));
     }
     if v.abs().max_element() > MAX_COORDINATE {
-        return Err(format!("{what} must lie within +-{MAX_COORDINATE:e}, got {v}"));
+        return Err(format!(
+            "{what} must lie within +-{MAX_COORDINATE:e}, got {v}"
+        ));
     }
     Ok(())
 }
@@ -38,7 +40,9 @@ pub fn check_color(what: &str, c: glam::DVec3) -> Result<(), String> {
     if c.is_finite() && c.cmpge(glam::DVec3::ZERO).all() {
         Ok(())
     } else {
-        Err(format!("{what} must be finite and >= 0 in every channel, got {c}"))
+        Err(format!(
+            "{what} must be finite and >= 0 in every channel, got {c}"
+        ))
     }
 }
 

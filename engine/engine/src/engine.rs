@@ -5,8 +5,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hecs::World;
-use raystage_core::{RenderSettings, Validate};
 use rayon::prelude::*;
+use raystage_core::{RenderSettings, Validate};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -184,7 +184,11 @@ impl SceneSource {
     pub fn resolve(&self, name: &str) -> Result<std::path::PathBuf, Vec<std::path::PathBuf>> {
         let p = Path::new(name);
         if p.is_absolute() {
-            return if p.is_file() { Ok(p.to_path_buf()) } else { Err(vec![p.to_path_buf()]) };
+            return if p.is_file() {
+                Ok(p.to_path_buf())
+            } else {
+                Err(vec![p.to_path_buf()])
+            };
         }
         let tried = vec![self.dir.join(p), p.to_path_buf()];
         tried.iter().find(|c| c.is_file()).cloned().ok_or(tried)
@@ -245,8 +249,10 @@ impl Engine {
 
     /// Replaces world and settings with a RON scene file's.
     pub fn load_scene_file(&mut self, path: &Path) -> Result<(), SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         self.load_scene_str(&text, path)
     }
 
@@ -274,7 +280,10 @@ impl Engine {
 
     fn set_source(&mut self, path: &Path) {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        self.source = SceneSource { path: Some(path.to_path_buf()), dir };
+        self.source = SceneSource {
+            path: Some(path.to_path_buf()),
+            dir,
+        };
     }
 
     /// Where the current scene came from.
@@ -286,7 +295,13 @@ impl Engine {
     /// Decides what runs for the current scene.
     #[must_use]
     pub fn plan(&self) -> Plan {
-        Plan::decide(&self.stages, &PlanInput { world: &self.world, settings: &self.settings })
+        Plan::decide(
+            &self.stages,
+            &PlanInput {
+                world: &self.world,
+                settings: &self.settings,
+            },
+        )
     }
 
     /// Runs the whole plan.
@@ -298,15 +313,20 @@ impl Engine {
     /// have written is absent.
     pub fn run_until(&mut self, stage: &str) -> Result<RunReport, EngineError> {
         let plan = self.plan();
-        let entry =
-            plan.entry(stage).ok_or_else(|| EngineError::UnknownStage(stage.to_string()))?;
+        let entry = plan
+            .entry(stage)
+            .ok_or_else(|| EngineError::UnknownStage(stage.to_string()))?;
         if !entry.run {
             return Err(EngineError::StageSkipped {
                 name: stage.to_string(),
                 reason: entry.reason.clone(),
             });
         }
-        let idx = self.stages.iter().position(|s| s.name == stage).expect("entry exists");
+        let idx = self
+            .stages
+            .iter()
+            .position(|s| s.name == stage)
+            .expect("entry exists");
         self.execute(Some(idx))
     }
 
@@ -323,9 +343,14 @@ impl Engine {
         let mut counters = Counters::default();
         let spp = self.settings.samples_per_pixel();
 
-        let first_tile = stages.iter().position(|s| s.phase.is_tile()).unwrap_or(stages.len());
-        let first_output =
-            stages.iter().position(|s| s.phase == Phase::Output).unwrap_or(stages.len());
+        let first_tile = stages
+            .iter()
+            .position(|s| s.phase.is_tile())
+            .unwrap_or(stages.len());
+        let first_output = stages
+            .iter()
+            .position(|s| s.phase == Phase::Output)
+            .unwrap_or(stages.len());
 
         for i in 0..first_tile {
             if runs(i) {
@@ -341,7 +366,11 @@ impl Engine {
             })
             .collect();
         if !tile_stages.is_empty() {
-            let writes = |name: &str| tile_stages.iter().any(|(i, _)| stages[*i].writes.contains(&name));
+            let writes = |name: &str| {
+                tile_stages
+                    .iter()
+                    .any(|(i, _)| stages[*i].writes.contains(&name))
+            };
             let film_from = if writes("pixel-colors") {
                 Some(FilmSource::Pixels)
             } else if writes("sample-radiance") && spp == 1 {
@@ -391,7 +420,10 @@ impl Engine {
             settings: &self.settings,
             resources: &mut self.resources,
         };
-        f(&mut cx).map_err(|source| EngineError::Stage { stage: stage.name, source })?;
+        f(&mut cx).map_err(|source| EngineError::Stage {
+            stage: stage.name,
+            source,
+        })?;
         Ok(StageTime {
             stage: stage.name,
             phase: stage.phase.name(),
@@ -406,7 +438,11 @@ impl Engine {
     ) -> (Option<Film>, Vec<Duration>, Counters) {
         let (w, h) = (self.settings.width, self.settings.height);
         let spp = self.settings.samples_per_pixel();
-        let frame = FrameContext { settings: &self.settings, resources: &self.resources, spp };
+        let frame = FrameContext {
+            settings: &self.settings,
+            resources: &self.resources,
+            spp,
+        };
         let mut film = Film::new(w, h);
         let bands = h.div_ceil(TILE_HEIGHT) as u64;
         let done = std::sync::atomic::AtomicU64::new(0);
@@ -478,7 +514,10 @@ pub const MAX_PIXELS: u64 = 1 << 28;
 fn check_settings(s: &RenderSettings) -> Result<(), EngineError> {
     let err = |m: String| Err(EngineError::Settings(m));
     if s.width == 0 || s.height == 0 {
-        return err(format!("resolution {}x{} has no pixels; width and height must be >= 1", s.width, s.height));
+        return err(format!(
+            "resolution {}x{} has no pixels; width and height must be >= 1",
+            s.width, s.height
+        ));
     }
     let pixels = u64::from(s.width) * u64::from(s.height);
     if pixels > MAX_PIXELS {
@@ -488,20 +527,32 @@ fn check_settings(s: &RenderSettings) -> Result<(), EngineError> {
         ));
     }
     if s.supersample == 0 || s.supersample > 256 {
-        return err(format!("supersample {} must be in 1..=256 (N x N samples per pixel)", s.supersample));
+        return err(format!(
+            "supersample {} must be in 1..=256 (N x N samples per pixel)",
+            s.supersample
+        ));
     }
     if !(2..=65536).contains(&s.levels) {
-        return err(format!("levels {} must be in 2..=65536 (256 = 8 bit)", s.levels));
+        return err(format!(
+            "levels {} must be in 2..=65536 (256 = 8 bit)",
+            s.levels
+        ));
     }
     if s.recursion > 1000 {
         return err(format!("recursion {} must be at most 1000", s.recursion));
     }
     if let Some(o) = &s.occlusion {
         if o.samples == 0 || o.samples > 4096 {
-            return err(format!("occlusion samples {} must be in 1..=4096", o.samples));
+            return err(format!(
+                "occlusion samples {} must be in 1..=4096",
+                o.samples
+            ));
         }
         if !(o.radius.is_finite() && o.radius > 0.0) {
-            return err(format!("occlusion radius {} must be a finite number > 0", o.radius));
+            return err(format!(
+                "occlusion radius {} must be a finite number > 0",
+                o.radius
+            ));
         }
     }
     if !(s.ambient.is_finite() && s.ambient.cmpge(glam::DVec3::ZERO).all()) {

@@ -17,7 +17,11 @@ impl Film {
     /// A black film.
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, pixels: vec![Rgb::ZERO; width as usize * height as usize] }
+        Self {
+            width,
+            height,
+            pixels: vec![Rgb::ZERO; width as usize * height as usize],
+        }
     }
 
     /// The colour at (`x`, `y`).

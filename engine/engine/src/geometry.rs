@@ -51,7 +51,9 @@ impl SceneGeometry {
         for (si, set) in self.sets.iter().enumerate() {
             for prim in 0..set.len() as u32 {
                 // `<=` so that an equal t can be decided by object id below.
-                let Some(h) = set.intersect_prim(prim, ray, next_up(t_best)) else { continue };
+                let Some(h) = set.intersect_prim(prim, ray, next_up(t_best)) else {
+                    continue;
+                };
                 if !(h.t <= t_best) {
                     continue;
                 }
@@ -62,7 +64,12 @@ impl SceneGeometry {
                 };
                 if better {
                     t_best = h.t;
-                    best = Some(SceneHit { set: si as u32, prim, object, hit: h });
+                    best = Some(SceneHit {
+                        set: si as u32,
+                        prim,
+                        object,
+                        hit: h,
+                    });
                 }
             }
         }

@@ -50,7 +50,12 @@ pub fn quantize_dither(film: &Film, levels: u32) -> Quantized {
         std::mem::swap(&mut cur, &mut next);
         next.iter_mut().for_each(|v| *v = 0.0);
     }
-    Quantized { width: film.width, height: film.height, levels, data }
+    Quantized {
+        width: film.width,
+        height: film.height,
+        levels,
+        data,
+    }
 }
 
 /// Output file formats, chosen by extension.
@@ -67,7 +72,10 @@ pub enum ImageFormat {
 impl ImageFormat {
     /// The format for a file name, or an error naming the supported extensions.
     pub fn from_path(path: &Path) -> Result<Self, String> {
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("ppm") => Ok(Self::Ppm),
             Some("png") => Ok(Self::Png),
@@ -105,7 +113,10 @@ pub fn encode_png(q: &Quantized) -> Result<Vec<u8>, String> {
         let bytes: Vec<u8> = if q.levels == 256 {
             q.data.iter().map(|&v| v as u8).collect()
         } else {
-            q.data.iter().map(|&v| (f64::from(v) * 255.0 / maxval).round() as u8).collect()
+            q.data
+                .iter()
+                .map(|&v| (f64::from(v) * 255.0 / maxval).round() as u8)
+                .collect()
         };
         enc.write_image(&bytes, q.width, q.height, image::ExtendedColorType::Rgb8)
     } else {
@@ -139,10 +150,18 @@ pub fn encode_pfm(film: &Film) -> Vec<u8> {
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so that a
 /// failure never leaves a half-written image.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| format!("`{}` is not a file name", path.display()))?;
-    let tmp: PathBuf =
-        dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("`{}` is not a file name", path.display()))?;
+    let tmp: PathBuf = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -181,7 +200,12 @@ mod tests {
 
     #[test]
     fn ppm_header() {
-        let q = Quantized { width: 2, height: 1, levels: 256, data: vec![1, 2, 3, 4, 5, 6] };
+        let q = Quantized {
+            width: 2,
+            height: 1,
+            levels: 256,
+            data: vec![1, 2, 3, 4, 5, 6],
+        };
         let b = encode_ppm(&q);
         assert!(b.starts_with(b"P6\n2 1\n255\n"));
         assert_eq!(&b[b.len() - 6..], &[1, 2, 3, 4, 5, 6]);

@@ -36,7 +36,10 @@ impl Phase {
     /// Tile phases run once per image tile, in parallel; the others once per frame.
     #[must_use]
     pub fn is_tile(self) -> bool {
-        matches!(self, Phase::Generate | Phase::Cast | Phase::Shade | Phase::Resolve)
+        matches!(
+            self,
+            Phase::Generate | Phase::Cast | Phase::Shade | Phase::Resolve
+        )
     }
 
     /// Lower-case name.

@@ -57,7 +57,11 @@ impl Plan {
                 written.extend(stage.writes.iter().copied());
             }
             let reason = skip.unwrap_or_else(|| {
-                if reasons.is_empty() { "always runs".to_string() } else { reasons.join("; ") }
+                if reasons.is_empty() {
+                    "always runs".to_string()
+                } else {
+                    reasons.join("; ")
+                }
             });
             entries.push(PlanEntry {
                 stage: stage.name,
@@ -65,7 +69,11 @@ impl Plan {
                 plugin: stage.plugin,
                 run,
                 reason,
-                details: if run { stage.details.map(|d| d(input)).unwrap_or_default() } else { Vec::new() },
+                details: if run {
+                    stage.details.map(|d| d(input)).unwrap_or_default()
+                } else {
+                    Vec::new()
+                },
             });
         }
         Plan { entries }
@@ -104,7 +112,9 @@ fn check(
             if written.contains(r) {
                 Ok(format!("{r} available"))
             } else {
-                Err(format!("{r} is not produced (the stage that writes it is skipped)"))
+                Err(format!(
+                    "{r} is not produced (the stage that writes it is skipped)"
+                ))
             }
         }
         Need::AnyResource(rs) => match rs.iter().find(|r| written.contains(*r)) {
@@ -117,7 +127,12 @@ fn check(
 
 impl fmt::Display for Plan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let width = self.entries.iter().map(|e| e.stage.len()).max().unwrap_or(0);
+        let width = self
+            .entries
+            .iter()
+            .map(|e| e.stage.len())
+            .max()
+            .unwrap_or(0);
         for e in &self.entries {
             writeln!(
                 f,

@@ -10,7 +10,8 @@ use serde::de::DeserializeOwned;
 /// Adds a deserialised component to an entity under construction.
 pub type Insert = Box<dyn FnOnce(&mut EntityBuilder) + Send>;
 
-type DeserializeFn = fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>;
+type DeserializeFn =
+    fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>;
 type SerializeFn = fn(&World, Entity) -> Option<Result<String, ron::Error>>;
 
 /// One registered component type.
@@ -49,12 +50,16 @@ pub struct ComponentRegistry {
     order: Vec<&'static str>,
 }
 
-fn deserialize_as<T>(de: &mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>
+fn deserialize_as<T>(
+    de: &mut dyn erased_serde::Deserializer<'_>,
+) -> Result<Insert, erased_serde::Error>
 where
     T: DeserializeOwned + Validate + Send + Sync + 'static,
 {
     let value: T = erased_serde::deserialize(de)?;
-    value.validate().map_err(<erased_serde::Error as serde::de::Error>::custom)?;
+    value
+        .validate()
+        .map_err(<erased_serde::Error as serde::de::Error>::custom)?;
     Ok(Box::new(move |b: &mut EntityBuilder| {
         b.add(value);
     }))
@@ -76,7 +81,10 @@ impl ComponentRegistry {
     where
         T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
     {
-        debug_assert!(!self.entries.contains_key(name), "component `{name}` registered twice");
+        debug_assert!(
+            !self.entries.contains_key(name),
+            "component `{name}` registered twice"
+        );
         if !self.entries.contains_key(name) {
             self.order.push(name);
         }

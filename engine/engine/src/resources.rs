@@ -12,18 +12,23 @@ pub struct Resources {
 impl Resources {
     /// Inserts or replaces the value of type `T`.
     pub fn insert<T: Any + Send + Sync>(&mut self, value: T) {
-        self.map.insert(TypeId::of::<T>(), (type_name::<T>(), Box::new(value)));
+        self.map
+            .insert(TypeId::of::<T>(), (type_name::<T>(), Box::new(value)));
     }
 
     /// The value of type `T`, if a stage wrote one.
     #[must_use]
     pub fn get<T: Any + Send + Sync>(&self) -> Option<&T> {
-        self.map.get(&TypeId::of::<T>()).and_then(|(_, b)| b.downcast_ref())
+        self.map
+            .get(&TypeId::of::<T>())
+            .and_then(|(_, b)| b.downcast_ref())
     }
 
     /// Mutable access to the value of type `T`.
     pub fn get_mut<T: Any + Send + Sync>(&mut self) -> Option<&mut T> {
-        self.map.get_mut(&TypeId::of::<T>()).and_then(|(_, b)| b.downcast_mut())
+        self.map
+            .get_mut(&TypeId::of::<T>())
+            .and_then(|(_, b)| b.downcast_mut())
     }
 
     /// The value of type `T`, inserting `T::default()` first if missing.

@@ -25,12 +25,19 @@ pub struct LoadedScene {
 }
 
 /// Parses RON scene text. `path` is used in messages only.
-pub fn load(text: &str, path: &Path, registry: &ComponentRegistry) -> Result<LoadedScene, SceneError> {
+pub fn load(
+    text: &str,
+    path: &Path,
+    registry: &ComponentRegistry,
+) -> Result<LoadedScene, SceneError> {
     let mut world = World::new();
     let mut de = ron::de::Deserializer::from_str(text).map_err(|e| spanned(path, e))?;
-    let settings = SceneSeed { registry, world: &mut world }
-        .deserialize(&mut de)
-        .map_err(|e| positioned(path, text, &de, e))?;
+    let settings = SceneSeed {
+        registry,
+        world: &mut world,
+    }
+    .deserialize(&mut de)
+    .map_err(|e| positioned(path, text, &de, e))?;
     de.end().map_err(|e| positioned(path, text, &de, e))?;
     Ok(LoadedScene { world, settings })
 }
@@ -44,20 +51,37 @@ fn spanned(path: &Path, e: ron::error::SpannedError) -> SceneError {
     }
 }
 
-fn positioned(path: &Path, text: &str, de: &ron::de::Deserializer<'_>, e: ron::Error) -> SceneError {
+fn positioned(
+    path: &Path,
+    text: &str,
+    de: &ron::de::Deserializer<'_>,
+    e: ron::Error,
+) -> SceneError {
     // The deserializer's remaining input tells where parsing stopped.
     let consumed = text.len() - de.remainder().len();
     let before = &text[..consumed.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    SceneError::Parse { path: path.to_path_buf(), line, column, message: describe(&e) }
+    SceneError::Parse {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message: describe(&e),
+    }
 }
 
 fn describe(e: &ron::Error) -> String {
     match e {
-        ron::Error::NoSuchStructField { expected, found, outer } => format!(
+        ron::Error::NoSuchStructField {
+            expected,
+            found,
+            outer,
+        } => format!(
             "unknown field `{found}`{}; expected one of: {}",
-            outer.as_ref().map(|o| format!(" in `{o}`")).unwrap_or_default(),
+            outer
+                .as_ref()
+                .map(|o| format!(" in `{o}`"))
+                .unwrap_or_default(),
             expected.join(", ")
         ),
         other => other.to_string(),
@@ -104,7 +128,10 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
                             "`version: 1` must come before `entities` (it says how to read them)",
                         ));
                     }
-                    map.next_value_seed(EntitiesSeed { registry: self.registry, world: self.world })?;
+                    map.next_value_seed(EntitiesSeed {
+                        registry: self.registry,
+                        world: self.world,
+                    })?;
                     entities = true;
                 }
                 other => {
@@ -161,7 +188,9 @@ impl<'de> Visitor<'de> for EntitiesSeed<'_> {
         f.write_str("a list of entities: [{ \"Component\": (...), ... }, ...]")
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
-        while let Some(mut builder) = seq.next_element_seed(EntitySeed { registry: self.registry })? {
+        while let Some(mut builder) = seq.next_element_seed(EntitySeed {
+            registry: self.registry,
+        })? {
             self.world.spawn(builder.build());
         }
         Ok(())
@@ -241,7 +270,9 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     for (i, ca) in a.chars().enumerate() {
         let mut cur = vec![i + 1; b.len() + 1];
         for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
+            cur[j + 1] = (prev[j] + usize::from(ca != *cb))
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
         }
         prev = cur;
     }
@@ -262,10 +293,16 @@ pub fn write(
     for line in header.lines() {
         let _ = writeln!(out, "// {line}");
     }
-    let pretty = ron::ser::PrettyConfig::new().depth_limit(1).indentor("    ".into());
+    let pretty = ron::ser::PrettyConfig::new()
+        .depth_limit(1)
+        .indentor("    ".into());
     let settings_text = ron::ser::to_string_pretty(settings, pretty)?;
     let _ = writeln!(out, "Scene(\n    version: {SCENE_VERSION},");
-    let _ = writeln!(out, "    settings: {},", settings_text.replace('\n', "\n    "));
+    let _ = writeln!(
+        out,
+        "    settings: {},",
+        settings_text.replace('\n', "\n    ")
+    );
     let _ = writeln!(out, "    entities: [");
     let mut entities: Vec<hecs::Entity> = world.iter().map(|e| e.entity()).collect();
     entities.sort_by_key(|e| e.id());

@@ -61,14 +61,21 @@ pub enum Need {
 }
 
 fn count_with<T: hecs::Component>(world: &World) -> usize {
-    world.archetypes().filter(|a| a.has::<T>()).map(|a| a.len() as usize).sum()
+    world
+        .archetypes()
+        .filter(|a| a.has::<T>())
+        .map(|a| a.len() as usize)
+        .sum()
 }
 
 impl Need {
     /// Needs at least one entity with component `T`, named `component` in scene files.
     #[must_use]
     pub fn entities<T: hecs::Component>(component: &'static str) -> Self {
-        Need::Entities { component, count: count_with::<T> }
+        Need::Entities {
+            component,
+            count: count_with::<T>,
+        }
     }
 
     /// A one-line description for `raystage stages`.
@@ -108,14 +115,20 @@ impl Stage {
     /// A world stage.
     #[must_use]
     pub fn world(name: &'static str, phase: Phase, run: WorldFn) -> Self {
-        debug_assert!(!phase.is_tile(), "world stage `{name}` in tile phase {phase}");
+        debug_assert!(
+            !phase.is_tile(),
+            "world stage `{name}` in tile phase {phase}"
+        );
         Self::new(name, phase, StageFn::World(run))
     }
 
     /// A tile stage.
     #[must_use]
     pub fn tile(name: &'static str, phase: Phase, run: TileFn) -> Self {
-        debug_assert!(phase.is_tile(), "tile stage `{name}` in world phase {phase}");
+        debug_assert!(
+            phase.is_tile(),
+            "tile stage `{name}` in world phase {phase}"
+        );
         Self::new(name, phase, StageFn::Tile(run))
     }
 

@@ -18,7 +18,11 @@ pub struct Material {
 
 impl Default for Material {
     fn default() -> Self {
-        Self { surface: Surface::default(), texture: None, color: Rgb::ONE }
+        Self {
+            surface: Surface::default(),
+            texture: None,
+            color: Rgb::ONE,
+        }
     }
 }
 
@@ -55,8 +59,16 @@ impl SceneTables {
     pub fn index(world: &World) -> Self {
         let mut objects: Vec<Entity> = world.iter().map(|e| e.entity()).collect();
         objects.sort_by_key(|e| e.id());
-        let object_of = objects.iter().enumerate().map(|(i, e)| (*e, i as u32)).collect();
-        Self { objects, object_of, ..Self::default() }
+        let object_of = objects
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (*e, i as u32))
+            .collect();
+        Self {
+            objects,
+            object_of,
+            ..Self::default()
+        }
     }
 
     /// Object id of an entity.
@@ -81,8 +93,11 @@ impl SceneTables {
     /// come out in file order whatever hecs' archetype order.
     #[must_use]
     pub fn entities_with<T: hecs::Component + Clone>(&self, world: &World) -> Vec<(Entity, T)> {
-        let mut v: Vec<(Entity, T)> =
-            world.query::<&T>().iter().map(|(e, c)| (e, c.clone())).collect();
+        let mut v: Vec<(Entity, T)> = world
+            .query::<&T>()
+            .iter()
+            .map(|(e, c)| (e, c.clone()))
+            .collect();
         v.sort_by_key(|(e, _)| self.object_of.get(e).copied().unwrap_or(u32::MAX));
         v
     }

@@ -54,7 +54,12 @@ impl PlaneShape {
             let t1 = DVec3::Z.cross(n).normalize();
             (t1, n.cross(t1))
         };
-        Some(Self { n, point: p.point, t1, t2 })
+        Some(Self {
+            n,
+            point: p.point,
+            t1,
+            t2,
+        })
     }
 }
 
@@ -71,7 +76,11 @@ impl Shape for PlaneShape {
         }
         let t = num / denom;
         if t > 0.0 && t < t_max {
-            Some(ShapeHit { t, param: DVec2::ZERO, sub: 0 })
+            Some(ShapeHit {
+                t,
+                param: DVec2::ZERO,
+                sub: 0,
+            })
         } else {
             None
         }
@@ -132,11 +141,23 @@ mod tests {
 
     #[test]
     fn hit_from_both_sides() {
-        let p = PlaneShape::try_new(&Plane { point: DVec3::ZERO, normal: DVec3::Z * 3.0 }).unwrap();
-        let h = p.intersect(&Ray::new(DVec3::new(0.0, 0.0, 2.0), -DVec3::Z), 1e9).unwrap();
+        let p = PlaneShape::try_new(&Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z * 3.0,
+        })
+        .unwrap();
+        let h = p
+            .intersect(&Ray::new(DVec3::new(0.0, 0.0, 2.0), -DVec3::Z), 1e9)
+            .unwrap();
         assert!((h.t - 2.0).abs() < 1e-12);
-        assert!(p.intersect(&Ray::new(DVec3::new(0.0, 0.0, -2.0), DVec3::Z), 1e9).is_some());
-        assert!(p.intersect(&Ray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::X), 1e9).is_none());
+        assert!(
+            p.intersect(&Ray::new(DVec3::new(0.0, 0.0, -2.0), DVec3::Z), 1e9)
+                .is_some()
+        );
+        assert!(
+            p.intersect(&Ray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::X), 1e9)
+                .is_none()
+        );
     }
 
     proptest! {

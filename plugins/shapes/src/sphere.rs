@@ -3,9 +3,7 @@
 
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
-use raystage_core::{
-    Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate,
-};
+use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
 use serde::{Deserialize, Serialize};
@@ -63,7 +61,11 @@ impl Shape for Sphere {
         let (t0, t1, t_err) = self.roots(ray)?;
         let t = if t0 > t_err { t0 } else { t1 };
         if t > t_err && t < t_max {
-            Some(ShapeHit { t, param: DVec2::ZERO, sub: 0 })
+            Some(ShapeHit {
+                t,
+                param: DVec2::ZERO,
+                sub: 0,
+            })
         } else {
             None
         }
@@ -76,7 +78,14 @@ impl Shape for Sphere {
         let p = self.center + pl;
         let p_error = gamma(5) * pl.abs() + gamma(2) * (self.center.abs() + pl.abs());
         let n = pl / self.radius;
-        SurfaceHit { p, p_error, n, shading_n: n, uv: spherical_uv(n), uv_kind: UvKind::Spherical }
+        SurfaceHit {
+            p,
+            p_error,
+            n,
+            shading_n: n,
+            uv: spherical_uv(n),
+            uv_kind: UvKind::Spherical,
+        }
     }
 
     fn bounds(&self) -> Option<Aabb> {
@@ -128,32 +137,60 @@ mod tests {
     use raystage_core::float::offset_ray_origin;
 
     fn unit_dir(theta: f64, phi: f64) -> DVec3 {
-        DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+        DVec3::new(
+            theta.sin() * phi.cos(),
+            theta.sin() * phi.sin(),
+            theta.cos(),
+        )
     }
 
     #[test]
     fn hits_from_outside_and_inside() {
-        let s = Sphere { center: DVec3::ZERO, radius: 1.0 };
-        let h = s.intersect(&Ray::new(DVec3::new(0.0, 0.0, -5.0), DVec3::Z), f64::INFINITY).unwrap();
+        let s = Sphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        };
+        let h = s
+            .intersect(
+                &Ray::new(DVec3::new(0.0, 0.0, -5.0), DVec3::Z),
+                f64::INFINITY,
+            )
+            .unwrap();
         assert!((h.t - 4.0).abs() < 1e-12);
-        let h = s.intersect(&Ray::new(DVec3::ZERO, DVec3::Z * 2.0), f64::INFINITY).unwrap();
+        let h = s
+            .intersect(&Ray::new(DVec3::ZERO, DVec3::Z * 2.0), f64::INFINITY)
+            .unwrap();
         assert!((h.t - 0.5).abs() < 1e-12, "t in units of the direction");
         let sh = s.surface(&Ray::new(DVec3::ZERO, DVec3::Z), &ShapeHit { t: 1.0, ..h });
-        assert!((sh.n - DVec3::Z).length() < 1e-12, "outward normal from inside");
+        assert!(
+            (sh.n - DVec3::Z).length() < 1e-12,
+            "outward normal from inside"
+        );
     }
 
     #[test]
     fn nan_and_zero_rays_miss() {
-        let s = Sphere { center: DVec3::ZERO, radius: 1.0 };
+        let s = Sphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        };
         assert!(s.intersect(&Ray::new(DVec3::NAN, DVec3::Z), 1e9).is_none());
-        assert!(s.intersect(&Ray::new(DVec3::new(0.0, 0.0, -5.0), DVec3::ZERO), 1e9).is_none());
+        assert!(
+            s.intersect(&Ray::new(DVec3::new(0.0, 0.0, -5.0), DVec3::ZERO), 1e9)
+                .is_none()
+        );
     }
 
     #[test]
     fn huge_sphere_tangent_precision() {
         // A 1e5-radius ground sphere: a ray straight down from 1 unit above must hit at t = 1.
-        let s = Sphere { center: DVec3::new(0.0, 0.0, -1e5), radius: 1e5 };
-        let h = s.intersect(&Ray::new(DVec3::new(0.0, 0.0, 1.0), -DVec3::Z), 1e9).unwrap();
+        let s = Sphere {
+            center: DVec3::new(0.0, 0.0, -1e5),
+            radius: 1e5,
+        };
+        let h = s
+            .intersect(&Ray::new(DVec3::new(0.0, 0.0, 1.0), -DVec3::Z), 1e9)
+            .unwrap();
         assert!((h.t - 1.0).abs() < 1e-9, "t = {}", h.t);
     }
 
@@ -161,7 +198,7 @@ mod tests {
         #[test]
         fn aimed_rays_hit_and_spawned_rays_do_not_rehit(
             scale_exp in -3.0f64..5.0, cx in -1e3f64..1e3, cy in -1e3f64..1e3,
-            theta in 0.01f64..3.13, phi in 0.0f64..6.28, theta2 in 0.01f64..3.13, phi2 in 0.0f64..6.28,
+            theta in 0.01f64..3.13, phi in 0.0f64..std::f64::consts::TAU, theta2 in 0.01f64..3.13, phi2 in 0.0f64..std::f64::consts::TAU,
         ) {
             let r = 10f64.powf(scale_exp);
             let center = DVec3::new(cx, cy, 0.0) * r;

@@ -6,7 +6,12 @@ use raystage_engine::SceneError;
 #[must_use]
 pub fn render_scene_error(e: &SceneError, text: &str) -> String {
     match e {
-        SceneError::Parse { path, line, column, message } => {
+        SceneError::Parse {
+            path,
+            line,
+            column,
+            message,
+        } => {
             let src = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
             let shown: String = src.chars().take(200).collect();
             let gutter = line.to_string().len();

@@ -11,7 +11,11 @@ use raystage::load_scene;
 use raystage_engine::{Engine, RunReport};
 
 #[derive(Parser)]
-#[command(name = "raystage", version, about = "A ray tracer built as an ECS-structured modular engine")]
+#[command(
+    name = "raystage",
+    version,
+    about = "A ray tracer built as an ECS-structured modular engine"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -65,12 +69,17 @@ fn engine() -> Engine {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { scene, output, threads, seed, quiet } => {
-            render(&scene, output, threads, seed, quiet)
-        }
+        Command::Render {
+            scene,
+            output,
+            threads,
+            seed,
+            quiet,
+        } => render(&scene, output, threads, seed, quiet),
         Command::Plan { scene, json } => {
             let mut e = engine();
             load_scene(&mut e, &scene)?;
+            set_output(&mut e, &scene, None)?;
             let plan = e.plan();
             if json {
                 println!("{}", serde_json::to_string_pretty(&plan)?);
@@ -100,8 +109,20 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene.file_stem().map_or("out".into(), |s| s.to_string_lossy().into_owned());
+    let stem = scene
+        .file_stem()
+        .map_or("out".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from(format!("{stem}.ppm"))
+}
+
+/// The output file: `-o`, else the scene's own, else the scene's stem with `.ppm`.
+fn set_output(e: &mut Engine, scene: &Path, output: Option<PathBuf>) -> Result<PathBuf> {
+    let out = output
+        .or_else(|| e.settings().output.as_ref().map(PathBuf::from))
+        .unwrap_or_else(|| default_output(scene));
+    raystage_engine::output::ImageFormat::from_path(&out).map_err(anyhow::Error::msg)?;
+    e.settings_mut().output = Some(out.to_string_lossy().into_owned());
+    Ok(out)
 }
 
 fn render(
@@ -113,19 +134,17 @@ fn render(
 ) -> Result<()> {
     let mut e = engine();
     load_scene(&mut e, scene)?;
-    let out = output
-        .or_else(|| e.settings().output.as_ref().map(PathBuf::from))
-        .unwrap_or_else(|| default_output(scene));
-    raystage_engine::output::ImageFormat::from_path(&out).map_err(anyhow::Error::msg)?;
-    e.settings_mut().output = Some(out.to_string_lossy().into_owned());
+    let out = set_output(&mut e, scene, output)?;
     if let Some(s) = seed {
         e.settings_mut().seed = s;
     }
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} bands {elapsed} eta {eta}")
-                .expect("static template"),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} bands {elapsed} eta {eta}",
+            )
+            .expect("static template"),
         );
         bar
     });
@@ -135,6 +154,26 @@ fn render(
             bar.set_length(total);
             bar.set_position(done);
         })));
+    }
+    let plan = e.plan();
+    if !plan.runs("write-image") {
+        // Say which link of the chain to an image is missing, not just that none was written.
+        let missing = [
+            "extract-camera",
+            "camera-rays",
+            "cast",
+            "shade",
+            "quantize",
+            "write-image",
+        ]
+        .iter()
+        .filter_map(|s| plan.entry(s))
+        .find(|e| !e.run);
+        let why = missing.map_or_else(
+            || "the plan has no write-image stage".to_string(),
+            |m| format!("stage `{}` is skipped: {}", m.stage, m.reason),
+        );
+        anyhow::bail!("{}: nothing to render: {why}", scene.display());
     }
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -173,6 +212,11 @@ fn print_summary(r: &RunReport, out: &Path, threads: usize) {
     }
     println!("wall time {:.3} s", r.wall_seconds);
     for t in &r.stage_times {
-        println!("  {:<10} {:<22} {:>9.3} ms", t.phase, t.stage, t.seconds * 1e3);
+        println!(
+            "  {:<10} {:<22} {:>9.3} ms",
+            t.phase,
+            t.stage,
+            t.seconds * 1e3
+        );
     }
 }

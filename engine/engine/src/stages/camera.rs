@@ -16,8 +16,17 @@ pub fn extract_stage() -> Stage {
 fn extract(cx: &mut StageContext<'_>) -> Result<(), StageError> {
     let tables = cx.resources.get::<SceneTables>();
     let cams: Vec<Camera> = match tables {
-        Some(t) => t.entities_with::<Camera>(cx.world).into_iter().map(|(_, c)| c).collect(),
-        None => cx.world.query::<&Camera>().iter().map(|(_, c)| *c).collect(),
+        Some(t) => t
+            .entities_with::<Camera>(cx.world)
+            .into_iter()
+            .map(|(_, c)| c)
+            .collect(),
+        None => cx
+            .world
+            .query::<&Camera>()
+            .iter()
+            .map(|(_, c)| *c)
+            .collect(),
     };
     if cams.len() > 1 {
         return Err(StageError::new(format!(
@@ -42,7 +51,10 @@ pub fn rays_stage() -> Stage {
 }
 
 fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
-    let basis = frame.resources.get::<CameraBasis>().expect("planned after extract-camera");
+    let basis = frame
+        .resources
+        .get::<CameraBasis>()
+        .expect("planned after extract-camera");
     let n = frame.settings.supersample.max(1);
     let inv = 1.0 / f64::from(n);
     let seed = frame.settings.seed;
@@ -53,7 +65,8 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
             SampleMethod::Uniform => {
                 for m1 in 0..n {
                     for m2 in 0..n {
-                        tile.rays.push(basis.ray(x + f64::from(m1) * inv, y + f64::from(m2) * inv));
+                        tile.rays
+                            .push(basis.ray(x + f64::from(m1) * inv, y + f64::from(m2) * inv));
                     }
                 }
             }

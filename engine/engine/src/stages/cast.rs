@@ -13,6 +13,10 @@ pub fn stage() -> Stage {
 }
 
 fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
-    let geometry = frame.resources.get::<SceneGeometry>().expect("planned after link");
-    tile.hits.extend(tile.rays.iter().map(|r| geometry.closest(r, f64::INFINITY)));
+    let geometry = frame
+        .resources
+        .get::<SceneGeometry>()
+        .expect("planned after link");
+    tile.hits
+        .extend(tile.rays.iter().map(|r| geometry.closest(r, f64::INFINITY)));
 }

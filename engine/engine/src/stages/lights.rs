@@ -19,8 +19,15 @@ pub fn stage() -> Stage {
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx.resources.get::<SceneTables>().expect("planned after index-objects");
-    let lights = tables.entities_with::<Light>(cx.world).into_iter().map(|(_, l)| l).collect();
+    let tables = cx
+        .resources
+        .get::<SceneTables>()
+        .expect("planned after index-objects");
+    let lights = tables
+        .entities_with::<Light>(cx.world)
+        .into_iter()
+        .map(|(_, l)| l)
+        .collect();
     cx.resources.insert(Lights(lights));
     Ok(())
 }

@@ -24,7 +24,10 @@ pub fn stage() -> Stage {
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let mut tables = cx.resources.remove::<SceneTables>().expect("planned after index-objects");
+    let mut tables = cx
+        .resources
+        .remove::<SceneTables>()
+        .expect("planned after index-objects");
     let mut materials = vec![Material::default(); tables.object_count()];
     for (object, m) in materials.iter_mut().enumerate() {
         let e = tables.entity(object as u32);
@@ -40,7 +43,10 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
     let sets = std::mem::take(&mut tables.shape_sets);
     let textures = std::mem::take(&mut tables.textures);
     cx.resources.insert(SceneGeometry::new(sets));
-    cx.resources.insert(Shading { materials, textures });
+    cx.resources.insert(Shading {
+        materials,
+        textures,
+    });
     // Keep the object index for dumps and later stages.
     cx.resources.insert(tables);
     Ok(())

@@ -13,7 +13,10 @@ pub fn stage() -> Stage {
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let film = cx.resources.get::<Film>().ok_or_else(|| StageError::new("no film was rendered"))?;
+    let film = cx
+        .resources
+        .get::<Film>()
+        .ok_or_else(|| StageError::new("no film was rendered"))?;
     let q = quantize_dither(film, cx.settings.levels);
     cx.resources.insert(q);
     Ok(())

@@ -30,6 +30,7 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
                 n += 1;
             }
         }
-        tile.pixels.push(if n > 0 { sum / f64::from(n) } else { Rgb::ZERO });
+        tile.pixels
+            .push(if n > 0 { sum / f64::from(n) } else { Rgb::ZERO });
     }
 }

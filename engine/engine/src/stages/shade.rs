@@ -44,7 +44,11 @@ pub struct Features {
 }
 
 impl Features {
-    fn decide(settings: &raystage_core::RenderSettings, lights: &[Light], surfaces: &[Surface]) -> Self {
+    fn decide(
+        settings: &raystage_core::RenderSettings,
+        lights: &[Light],
+        surfaces: &[Surface],
+    ) -> Self {
         let depth = settings.recursion > 0;
         Self {
             // As the original: silently off unless some light has a radius.
@@ -59,7 +63,12 @@ impl Features {
 
 fn details(p: &PlanInput<'_>) -> Vec<String> {
     let lights: Vec<Light> = p.world.query::<&Light>().iter().map(|(_, l)| *l).collect();
-    let surfaces: Vec<Surface> = p.world.query::<&Surface>().iter().map(|(_, s)| *s).collect();
+    let surfaces: Vec<Surface> = p
+        .world
+        .query::<&Surface>()
+        .iter()
+        .map(|(_, s)| *s)
+        .collect();
     let f = Features::decide(p.settings, &lights, &surfaces);
     let onoff = |b: bool| if b { "on" } else { "off" };
     vec![
@@ -117,7 +126,13 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let lights = r.get::<Lights>().map_or(&[][..], |l| &l.0);
     let surfaces: Vec<Surface> = shading.materials.iter().map(|m| m.surface).collect();
     let features = Features::decide(frame.settings, lights, &surfaces);
-    let shader = Shader { geometry, shading, lights, features, settings: frame.settings };
+    let shader = Shader {
+        geometry,
+        shading,
+        lights,
+        features,
+        settings: frame.settings,
+    };
     let spp = frame.spp;
     let mut counters = Counters::default();
     for i in 0..tile.pixel_count() {
@@ -195,7 +210,11 @@ impl Shader<'_> {
                     self.shading.textures[t as usize].eval(&s)
                 }
             };
-            let l = if surface.unlit { Rgb::ONE } else { self.lighting(&s, d, st) };
+            let l = if surface.unlit {
+                Rgb::ONE
+            } else {
+                self.lighting(&s, d, st)
+            };
             col = c * l;
         }
         if depth > 0 && surface.reflection > 0.0 {
@@ -204,8 +223,8 @@ impl Shader<'_> {
             col += self.cast(&spawn(&s, r), depth - 1, st) * (surface.reflection * 0.75);
         }
         if depth > 0 && self.features.refraction && surface.opacity > 0.0 {
-            let t = refract(d, s.n, surface.refraction)
-                .unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
+            let t =
+                refract(d, s.n, surface.refraction).unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
             st.counters.refraction_rays += 1;
             let through = self.cast(&spawn(&s, t), depth - 1, st);
             col = (1.0 - surface.opacity) * col + surface.opacity * through;
@@ -266,7 +285,10 @@ impl Shader<'_> {
         }
         let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light);
         st.counters.shadow_rays += 1;
-        if self.geometry.occluded(&Ray::new(origin, target - origin), 1.0) {
+        if self
+            .geometry
+            .occluded(&Ray::new(origin, target - origin), 1.0)
+        {
             0.0
         } else {
             b.abs()
@@ -275,7 +297,10 @@ impl Shader<'_> {
 
     /// Legacy ambient occlusion (4.7, with the 2020 dialect's sample count and radius).
     fn occlusion(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> f64 {
-        let o = self.settings.occlusion.expect("occlusion feature implies settings");
+        let o = self
+            .settings
+            .occlusion
+            .expect("occlusion feature implies settings");
         let th = o.radius;
         let call = st.occlusion_calls;
         st.occlusion_calls += 1;
@@ -287,7 +312,11 @@ impl Shader<'_> {
                 SampleMethod::Uniform => &mut fixed,
                 SampleMethod::Random => &mut st.rng,
             };
-            let v = DVec3::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+            let v = DVec3::new(
+                rng.next_f64() - 0.5,
+                rng.next_f64() - 0.5,
+                rng.next_f64() - 0.5,
+            );
             let mut dir = v.normalize_or_zero();
             if dir == DVec3::ZERO {
                 dir = s.n;

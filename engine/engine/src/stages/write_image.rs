@@ -22,14 +22,22 @@ pub fn stage() -> Stage {
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let path = Path::new(cx.settings.output.as_deref().expect("planned with an output"));
+    let path = Path::new(
+        cx.settings
+            .output
+            .as_deref()
+            .expect("planned with an output"),
+    );
     let format = ImageFormat::from_path(path).map_err(StageError::new)?;
     let bytes = match format {
         // D > 256 gives a valid 16-bit PPM (the legacy program wrote invalid files there).
         ImageFormat::Ppm => encode_ppm(quantized(cx)?),
         ImageFormat::Png => encode_png(quantized(cx)?).map_err(StageError::new)?,
         ImageFormat::Pfm => {
-            let film = cx.resources.get::<Film>().ok_or_else(|| StageError::new("no film"))?;
+            let film = cx
+                .resources
+                .get::<Film>()
+                .ok_or_else(|| StageError::new("no film"))?;
             encode_pfm(film)
         }
     };
@@ -37,5 +45,7 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 }
 
 fn quantized<'a>(cx: &'a StageContext<'_>) -> Result<&'a Quantized, StageError> {
-    cx.resources.get::<Quantized>().ok_or_else(|| StageError::new("no quantised image"))
+    cx.resources
+        .get::<Quantized>()
+        .ok_or_else(|| StageError::new("no quantised image"))
 }
