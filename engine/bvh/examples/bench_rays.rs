@@ -23,23 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     };
     let (v, f) = bench::load_obj(mesh)?;
-    let mut rays = rayfile::read_rays(rays)?;
-    if std::env::var("RS_SORT").is_ok() {
-        rays.sort_by_key(|r| {
-            let a = r.dir.abs();
-            let kz = if a.x > a.y {
-                if a.x > a.z { 0 } else { 2 }
-            } else if a.y > a.z {
-                1
-            } else {
-                2
-            };
-            kz * 8
-                + (r.dir.x < 0.0) as u32 * 4
-                + (r.dir.y < 0.0) as u32 * 2
-                + (r.dir.z < 0.0) as u32
-        });
-    }
+    let rays = rayfile::read_rays(rays)?;
     let r = bench::bench_rays(&v, &f, &rays, threads, repeat)?;
     let s = &r.stats;
     println!(

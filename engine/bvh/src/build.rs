@@ -3,7 +3,7 @@
 //! SAH costs in f64, a median split whenever SAH finds no usable split,
 //! leaves bounded by `max_leaf`, and depth bounded by [`MAX_DEPTH`].
 
-use glam::Vec3;
+use glam::{UVec4, Vec4};
 
 use crate::aabb::Aabb;
 
@@ -45,153 +45,236 @@ pub(crate) struct BinaryTree {
     pub order: Vec<u32>,
 }
 
-struct Ctx<'a> {
-    boxes: &'a [Aabb],
-    centroids: &'a [Vec3],
-    params: BuildParams,
+/// A primitive's box as the builder moves it around, so partitions move
+/// contiguous records instead of chasing indices. The w lanes are 0: an index
+/// stored there as float bits would be a denormal, and SIMD arithmetic on
+/// denormals made the build 4x slower.
+#[derive(Clone, Copy)]
+#[repr(C)]
+struct PrimRef {
+    lo: Vec4,
+    hi: Vec4,
+    id: u32,
 }
 
-/// Builds over `boxes[i]` with centroids `centroids[i]` for the primitives listed
-/// in `prims` (all boxes finite and non-empty; the caller filters).
-#[must_use]
-pub(crate) fn build_binary(
-    boxes: &[Aabb],
-    centroids: &[Vec3],
-    prims: Vec<u32>,
-    params: BuildParams,
-) -> BinaryTree {
-    debug_assert_eq!(boxes.len(), centroids.len());
-    debug_assert!(params.max_leaf >= 1);
-    let mut order = prims;
-    let mut nodes = Vec::new();
-    if !order.is_empty() {
-        let ctx = Ctx {
-            boxes,
-            centroids,
-            params,
-        };
-        let (b, cb) = bounds_of(&ctx, &order);
-        nodes.reserve(2 * order.len() / params.max_leaf.max(1) + 8);
-        build_rec(&ctx, &mut order, 0, 0, b, cb, &mut nodes);
+impl PrimRef {
+    #[inline]
+    fn id(&self) -> u32 {
+        self.id
     }
-    BinaryTree { nodes, order }
+    /// Twice the centroid (the 0.5 is folded into the bin scale).
+    #[inline]
+    fn c2(&self) -> Vec4 {
+        self.lo + self.hi
+    }
 }
 
-fn bounds_of(ctx: &Ctx, idx: &[u32]) -> (Aabb, Aabb) {
-    let mut b = Aabb::EMPTY;
-    let mut cb = Aabb::EMPTY;
-    for &i in idx {
-        b = b.union(ctx.boxes[i as usize]);
-        cb = cb.grow(ctx.centroids[i as usize]);
+/// Box accumulator over 4 lanes (lane w is ignored).
+#[derive(Clone, Copy)]
+struct B4 {
+    lo: Vec4,
+    hi: Vec4,
+}
+
+impl B4 {
+    const EMPTY: B4 = B4 {
+        lo: Vec4::splat(f32::INFINITY),
+        hi: Vec4::splat(f32::NEG_INFINITY),
+    };
+    #[inline]
+    fn union(self, o: B4) -> B4 {
+        B4 {
+            lo: self.lo.min(o.lo),
+            hi: self.hi.max(o.hi),
+        }
+    }
+    #[inline]
+    fn grow_box(&mut self, p: &PrimRef) {
+        self.lo = self.lo.min(p.lo);
+        self.hi = self.hi.max(p.hi);
+    }
+    #[inline]
+    fn grow_point(&mut self, c: Vec4) {
+        self.lo = self.lo.min(c);
+        self.hi = self.hi.max(c);
+    }
+    /// Half the surface area, in f32: the input filter keeps coordinates below
+    /// 1.844e18, so extents stay below 3.7e18 and their products below 1.4e37.
+    /// Only valid for a non-empty box.
+    #[inline]
+    fn half_area(&self) -> f32 {
+        let e = self.hi - self.lo;
+        e.x * e.y + e.y * e.z + e.z * e.x
+    }
+    fn aabb(&self) -> Aabb {
+        Aabb::new(self.lo.truncate(), self.hi.truncate())
+    }
+}
+
+/// Builds over `boxes` for the primitives listed in `prims` (their boxes finite
+/// and non-empty; the caller filters). Centroids are box centres.
+#[must_use]
+pub(crate) fn build_binary(boxes: &[Aabb], prims: Vec<u32>, params: BuildParams) -> BinaryTree {
+    debug_assert!(params.max_leaf >= 1);
+    let mut refs: Vec<PrimRef> = prims
+        .iter()
+        .map(|&i| {
+            let b = &boxes[i as usize];
+            debug_assert!(!b.is_empty() && b.is_finite());
+            PrimRef {
+                lo: b.min.extend(0.0),
+                hi: b.max.extend(0.0),
+                id: i,
+            }
+        })
+        .collect();
+    let mut nodes = Vec::new();
+    if !refs.is_empty() {
+        let (b, cb) = bounds_of(&refs);
+        nodes.reserve(2 * refs.len() / params.max_leaf.max(1) + 8);
+        build_rec(&params, &mut refs, 0, 0, b, cb, &mut nodes);
+    }
+    BinaryTree {
+        nodes,
+        order: refs.iter().map(PrimRef::id).collect(),
+    }
+}
+
+/// Box bounds and doubled-centroid bounds.
+fn bounds_of(refs: &[PrimRef]) -> (B4, B4) {
+    let mut b = B4::EMPTY;
+    let mut cb = B4::EMPTY;
+    for r in refs {
+        b.grow_box(r);
+        cb.grow_point(r.c2());
     }
     (b, cb)
 }
 
 #[derive(Clone, Copy)]
 struct Bin {
-    bounds: Aabb,
+    bounds: B4,
     count: u32,
 }
 
-/// Finds the best SAH split: `Some((axis, last bin of the left side))`, or None
-/// when no split with a finite cost below the leaf cost separates anything.
-fn find_split(
-    ctx: &Ctx,
-    idx: &[u32],
-    bounds: &Aabb,
-    cb: &Aabb,
-) -> Option<(usize, usize, f32, f32)> {
-    let ext = cb.extent();
-    let mut scale = [0.0f32; 3];
+/// A chosen split: primitives whose bin on `axis` is `<= last_left` go left.
+#[derive(Clone, Copy)]
+struct Split {
+    axis: usize,
+    last_left: u32,
+    cmin: Vec4,
+    scale: Vec4,
+}
+
+impl Split {
+    #[inline]
+    fn bins(cmin: Vec4, scale: Vec4, p: &PrimRef) -> UVec4 {
+        // Float-to-int `as` saturates (NaN -> 0); min() keeps indices in range.
+        ((p.c2() - cmin) * scale)
+            .as_uvec4()
+            .min(UVec4::splat(BINS as u32 - 1))
+    }
+}
+
+/// Finds the best SAH split, or None when no split with a finite cost (below the
+/// leaf cost, for small nodes) separates anything.
+fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> Option<Split> {
+    let ext = (cb.hi - cb.lo).truncate();
+    let mut scale = Vec4::ZERO;
     for a in 0..3 {
         if ext[a] > 0.0 {
             scale[a] = BINS as f32 * (1.0 - 1e-6) / ext[a];
         }
     }
-    if scale == [0.0; 3] {
+    if scale == Vec4::ZERO {
         return None; // all centroids coincide
     }
+    let cmin = cb.lo;
     let mut bins = [[Bin {
-        bounds: Aabb::EMPTY,
+        bounds: B4::EMPTY,
         count: 0,
     }; BINS]; 3];
-    let cmin = cb.min;
-    for &i in idx {
-        let c = ctx.centroids[i as usize];
-        let bx = ctx.boxes[i as usize];
+    for p in refs {
+        let k = Split::bins(cmin, scale, p);
         for a in 0..3 {
-            // `as usize` saturates (NaN -> 0); min() keeps the index in range.
-            let k = (((c[a] - cmin[a]) * scale[a]) as usize).min(BINS - 1);
-            let bin = &mut bins[a][k];
-            bin.bounds = bin.bounds.union(bx);
+            let bin = &mut bins[a][k[a] as usize];
+            bin.bounds.grow_box(p);
             bin.count += 1;
         }
     }
-    let n = idx.len() as f64;
-    let parent_area = bounds.area();
-    let leaf_cost = n;
-    let mut best: Option<(usize, usize, f32, f32)> = None;
+    let n = refs.len();
+    let parent_area = f64::from(bounds.half_area());
+    let mut best: Option<Split> = None;
     let mut best_cost = f64::INFINITY;
     for a in 0..3 {
         if scale[a] == 0.0 {
             continue;
         }
-        // Right-to-left sweep: cumulative areas x counts.
+        // Right-to-left sweep of area x count (f64: cannot overflow).
         let mut right_cost = [0.0f64; BINS];
-        let mut acc = Aabb::EMPTY;
+        let mut acc = B4::EMPTY;
         let mut cnt = 0u32;
         for k in (1..BINS).rev() {
             acc = acc.union(bins[a][k].bounds);
             cnt += bins[a][k].count;
-            right_cost[k] = acc.area() * cnt as f64;
+            right_cost[k] = if cnt == 0 {
+                0.0
+            } else {
+                f64::from(acc.half_area()) * f64::from(cnt)
+            };
         }
-        let mut acc = Aabb::EMPTY;
+        let mut acc = B4::EMPTY;
         let mut cnt = 0u32;
         for k in 0..BINS - 1 {
             acc = acc.union(bins[a][k].bounds);
             cnt += bins[a][k].count;
-            if cnt == 0 || cnt as usize == idx.len() {
+            if cnt == 0 || cnt as usize == n {
                 continue;
             }
-            let cost = acc.area() * cnt as f64 + right_cost[k + 1];
+            let cost = f64::from(acc.half_area()) * f64::from(cnt) + right_cost[k + 1];
             if cost < best_cost {
                 best_cost = cost;
-                best = Some((a, k, cmin[a], scale[a]));
+                best = Some(Split {
+                    axis: a,
+                    last_left: k as u32,
+                    cmin,
+                    scale,
+                });
             }
         }
     }
     let best = best?;
     let split_cost = if parent_area > 0.0 {
-        ctx.params.trav_cost + best_cost / parent_area
+        params.trav_cost + best_cost / parent_area
     } else {
         f64::INFINITY
     };
     if !split_cost.is_finite() {
         return None;
     }
-    if idx.len() <= ctx.params.max_leaf && split_cost >= leaf_cost {
+    if n <= params.max_leaf && split_cost >= n as f64 {
         return None;
     }
     Some(best)
 }
 
-/// Builds the subtree over `idx` (entries `offset..offset+idx.len()` of the final
-/// order) in pre-order into `out`; returns its root's index in `out`.
+/// Builds the subtree over `refs` (entries `offset..offset + refs.len()` of the
+/// final order) in pre-order into `out`; returns its root's index in `out`.
 fn build_rec(
-    ctx: &Ctx,
-    idx: &mut [u32],
+    params: &BuildParams,
+    refs: &mut [PrimRef],
     offset: usize,
     depth: u32,
-    bounds: Aabb,
-    cb: Aabb,
+    bounds: B4,
+    cb: B4,
     out: &mut Vec<BuildNode>,
 ) -> u32 {
-    debug_assert!(!idx.is_empty());
+    debug_assert!(!refs.is_empty());
     debug_assert!(depth < MAX_DEPTH);
     let me = out.len() as u32;
-    let n = idx.len();
+    let n = refs.len();
     let leaf = BuildNode {
-        bounds,
+        bounds: bounds.aabb(),
         a: offset as u32,
         b: n as u32,
         leaf: true,
@@ -201,61 +284,49 @@ fn build_rec(
         return me;
     }
     let sah = if depth < SAH_DEPTH_CAP {
-        find_split(ctx, idx, &bounds, &cb)
+        find_split(params, refs, &bounds, &cb)
     } else {
         None
     };
-    let mid = match sah {
-        Some((axis, k, cmin, scale)) => {
-            let mid = partition(idx, |i| {
-                let c = ctx.centroids[i as usize][axis];
-                (((c - cmin) * scale) as usize).min(BINS - 1) <= k
-            });
-            if mid == 0 || mid == n { n / 2 } else { mid }
-        }
-        None if n <= ctx.params.max_leaf => {
+    let mut mid = match sah {
+        Some(s) => partition(refs, |p| {
+            Split::bins(s.cmin, s.scale, p)[s.axis] <= s.last_left
+        }),
+        None if n <= params.max_leaf => {
             out.push(leaf);
             return me;
         }
-        None => {
-            // Object median along the widest centroid axis (or by index when all
-            // centroids coincide): halves n, so depth stays logarithmic.
-            let ext = cb.extent();
-            let axis = if ext.x >= ext.y && ext.x >= ext.z {
-                0
-            } else if ext.y >= ext.z {
-                1
-            } else {
-                2
-            };
-            let mid = n / 2;
-            if ext[axis] > 0.0 {
-                idx.select_nth_unstable_by(mid, |&p, &q| {
-                    ctx.centroids[p as usize][axis].total_cmp(&ctx.centroids[q as usize][axis])
-                });
-            }
-            mid
-        }
+        None => n / 2,
     };
+    if sah.is_none() || mid == 0 || mid == n {
+        // Object median along the widest centroid axis (by index when all
+        // centroids coincide): halves n, so depth stays logarithmic.
+        mid = n / 2;
+        let ext = (cb.hi - cb.lo).truncate();
+        let axis = ext.max_position();
+        if ext[axis] > 0.0 {
+            refs.select_nth_unstable_by(mid, |p, q| p.c2()[axis].total_cmp(&q.c2()[axis]));
+        }
+    }
     out.push(BuildNode {
-        bounds,
+        bounds: bounds.aabb(),
         a: 0,
         b: 0,
         leaf: false,
     });
-    let (li, ri) = idx.split_at_mut(mid);
-    let (lb, lcb) = bounds_of(ctx, li);
-    let (rb, rcb) = bounds_of(ctx, ri);
+    let (li, ri) = refs.split_at_mut(mid);
+    let (lb, lcb) = bounds_of(li);
+    let (rb, rcb) = bounds_of(ri);
     let (l, r) = if n >= PAR_THRESHOLD {
         let (mut lv, mut rv) = rayon::join(
             || {
                 let mut v = Vec::new();
-                build_rec(ctx, li, offset, depth + 1, lb, lcb, &mut v);
+                build_rec(params, li, offset, depth + 1, lb, lcb, &mut v);
                 v
             },
             || {
                 let mut v = Vec::new();
-                build_rec(ctx, ri, offset + mid, depth + 1, rb, rcb, &mut v);
+                build_rec(params, ri, offset + mid, depth + 1, rb, rcb, &mut v);
                 v
             },
         );
@@ -263,8 +334,8 @@ fn build_rec(
         let r = append(out, &mut rv);
         (l, r)
     } else {
-        let l = build_rec(ctx, li, offset, depth + 1, lb, lcb, out);
-        let r = build_rec(ctx, ri, offset + mid, depth + 1, rb, rcb, out);
+        let l = build_rec(params, li, offset, depth + 1, lb, lcb, out);
+        let r = build_rec(params, ri, offset + mid, depth + 1, rb, rcb, out);
         (l, r)
     };
     out[me as usize].a = l;
@@ -286,15 +357,15 @@ fn append(out: &mut Vec<BuildNode>, sub: &mut Vec<BuildNode>) -> u32 {
 }
 
 /// In-place partition; returns the number of elements for which `left` holds.
-fn partition(idx: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+fn partition(refs: &mut [PrimRef], left: impl Fn(&PrimRef) -> bool) -> usize {
     let mut i = 0;
-    let mut j = idx.len();
+    let mut j = refs.len();
     while i < j {
-        if left(idx[i]) {
+        if left(&refs[i]) {
             i += 1;
         } else {
             j -= 1;
-            idx.swap(i, j);
+            refs.swap(i, j);
         }
     }
     i

@@ -93,35 +93,31 @@ impl TriangleBvh {
         }
         use rayon::prelude::*;
         let nv = positions.len();
-        // Per-triangle box and centroid; invalid triangles get an empty box.
-        let (boxes, centroids): (Vec<Aabb>, Vec<Vec3>) = triangles
+        // Per-triangle box; invalid triangles get an empty box.
+        let boxes: Vec<Aabb> = triangles
             .par_iter()
             .map(|t| {
                 if t.iter().any(|&i| i as usize >= nv) {
-                    return (Aabb::EMPTY, Vec3::ZERO);
+                    return Aabb::EMPTY;
                 }
                 let [a, b, c] = t.map(|i| positions[i as usize]);
                 if !triangle_is_valid(a, b, c) {
-                    return (Aabb::EMPTY, Vec3::ZERO);
+                    return Aabb::EMPTY;
                 }
-                let bx = Aabb::from_point(a).grow(b).grow(c);
-                (bx, bx.center())
+                Aabb::from_point(a).grow(b).grow(c)
             })
-            .unzip();
+            .collect();
         let prims: Vec<u32> = (0..triangles.len() as u32)
             .filter(|&i| !boxes[i as usize].is_empty())
             .collect();
         let skipped = triangles.len() - prims.len();
         let tree = build_binary(
             &boxes,
-            &centroids,
             prims,
             BuildParams {
                 max_leaf: MAX_LEAF,
-                trav_cost: std::env::var("RS_TRAV")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(1.0),
+                // 1 measured faster than 2 or 4 (smaller leaves; BENCH_NOTES.md).
+                trav_cost: 1.0,
             },
         );
         let mut bvh = TriangleBvh {

@@ -33,7 +33,6 @@ impl Bvh {
     #[must_use]
     pub fn build(boxes: &[Aabb]) -> Bvh {
         debug_assert!(boxes.len() < u32::MAX as usize);
-        let centroids: Vec<Vec3> = boxes.iter().map(Aabb::center).collect();
         let prims: Vec<u32> = (0..boxes.len() as u32)
             .filter(|&i| {
                 let b = &boxes[i as usize];
@@ -42,7 +41,6 @@ impl Bvh {
             .collect();
         let tree = build_binary(
             boxes,
-            &centroids,
             prims,
             BuildParams {
                 max_leaf: 4,

@@ -1,4 +1,9 @@
 //! Robustness and correctness tests (robustness.md cases 9-14, 27-34).
+#![allow(
+    clippy::excessive_precision,
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "pbrt test constants are copied verbatim; NaN-safe negated tests"
+)]
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
