@@ -48,6 +48,45 @@ pub trait ShapeSet: Send + Sync {
     fn bounds(&self, prim: u32) -> Option<Aabb>;
     /// The scene object (material slot) of `prim`.
     fn object(&self, prim: u32) -> u32;
+
+    /// Closest hit over every primitive with `t <= t_max`: `(prim, hit)`. Equal `t` goes to the
+    /// lower object id. Override with a monomorphic loop (as [`ShapeTable`] does).
+    fn closest(&self, ray: &Ray, t_max: f64) -> Option<(u32, ShapeHit)> {
+        let mut best: Option<(u32, ShapeHit)> = None;
+        let mut t_best = t_max;
+        for prim in 0..self.len() as u32 {
+            if let Some(h) = self.intersect_prim(prim, ray, next_up(t_best)) {
+                if better(h.t, self.object(prim), best.map(|(p, b)| (b.t, self.object(p))), t_max) {
+                    t_best = h.t;
+                    best = Some((prim, h));
+                }
+            }
+        }
+        best
+    }
+
+    /// Whether any primitive is hit with `0 < t < t_max`.
+    fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        (0..self.len() as u32).any(|p| self.occluded_prim(p, ray, t_max))
+    }
+}
+
+/// The next float above `t` (identity for infinities): lets `intersect(.., next_up(t))` report
+/// hits at exactly `t`, so that ties can be broken by object id.
+#[inline]
+#[must_use]
+pub fn next_up(t: f64) -> f64 {
+    if t.is_finite() { t.next_up() } else { t }
+}
+
+/// Whether a hit at `t` on `object` beats the current best `(t, object)`.
+#[inline]
+#[must_use]
+pub fn better(t: f64, object: u32, best: Option<(f64, u32)>, t_max: f64) -> bool {
+    match best {
+        None => t < t_max,
+        Some((bt, bo)) => t < bt || (t == bt && object < bo),
+    }
 }
 
 /// A monomorphic table of one shape type with the object id of each entry.
@@ -104,5 +143,27 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
     }
     fn object(&self, prim: u32) -> u32 {
         self.objects[prim as usize]
+    }
+
+    #[inline]
+    fn closest(&self, ray: &Ray, t_max: f64) -> Option<(u32, ShapeHit)> {
+        let mut best: Option<(u32, ShapeHit)> = None;
+        let mut best_key: Option<(f64, u32)> = None;
+        let mut limit = next_up(t_max);
+        for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
+            if let Some(h) = shape.intersect(ray, limit) {
+                if better(h.t, object, best_key, t_max) {
+                    best = Some((i as u32, h));
+                    best_key = Some((h.t, object));
+                    limit = next_up(h.t);
+                }
+            }
+        }
+        best
+    }
+
+    #[inline]
+    fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        self.shapes.iter().any(|s| s.occluded(ray, t_max))
     }
 }

@@ -1,5 +1,6 @@
 //! Closest-hit and any-hit queries over all shape tables.
 
+use raystage_core::shape::{better, next_up};
 use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit};
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
@@ -47,30 +48,12 @@ impl SceneGeometry {
             return None;
         }
         let mut best: Option<SceneHit> = None;
-        let mut t_best = t_max;
         for (si, set) in self.sets.iter().enumerate() {
-            for prim in 0..set.len() as u32 {
-                // `<=` so that an equal t can be decided by object id below.
-                let Some(h) = set.intersect_prim(prim, ray, next_up(t_best)) else {
-                    continue;
-                };
-                if !(h.t <= t_best) {
-                    continue;
-                }
-                let object = set.object(prim);
-                let better = match &best {
-                    None => h.t < t_max,
-                    Some(b) => h.t < b.hit.t || (h.t == b.hit.t && object < b.object),
-                };
-                if better {
-                    t_best = h.t;
-                    best = Some(SceneHit {
-                        set: si as u32,
-                        prim,
-                        object,
-                        hit: h,
-                    });
-                }
+            let limit = best.map_or(t_max, |b| next_up(b.hit.t));
+            let Some((prim, h)) = set.closest(ray, limit) else { continue };
+            let object = set.object(prim);
+            if better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max) {
+                best = Some(SceneHit { set: si as u32, prim, object, hit: h });
             }
         }
         best
@@ -80,12 +63,7 @@ impl SceneGeometry {
     #[inline]
     #[must_use]
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
-        if !ray.is_valid() {
-            return false;
-        }
-        self.sets
-            .iter()
-            .any(|set| (0..set.len() as u32).any(|p| set.occluded_prim(p, ray, t_max)))
+        ray.is_valid() && self.sets.iter().any(|set| set.occluded(ray, t_max))
     }
 
     /// Surface data of a hit.
@@ -95,6 +73,3 @@ impl SceneGeometry {
     }
 }
 
-fn next_up(t: f64) -> f64 {
-    if t.is_finite() { t.next_up() } else { t }
-}
