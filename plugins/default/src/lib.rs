@@ -9,8 +9,11 @@ impl Plugin for DefaultPlugins {
     fn build(&self, b: &mut EngineBuilder) {
         b.add_plugin_mut(&raystage_shapes::SpherePlugin)
             .add_plugin_mut(&raystage_shapes::PlanePlugin)
+            .add_plugin_mut(&raystage_shapes::TrianglePlugin)
+            .add_plugin_mut(&raystage_shapes::PolygonPlugin)
             .add_plugin_mut(&raystage_textures::SolidPlugin)
-            .add_plugin_mut(&raystage_textures::CheckerPlugin);
+            .add_plugin_mut(&raystage_textures::CheckerPlugin)
+            .add_plugin_mut(&raystage_textures::ImagePlugin);
     }
 }
 

@@ -4,9 +4,15 @@
 //! |---|---|---|
 //! | `Sphere` | [`SpherePlugin`] | `gather-spheres` |
 //! | `Plane` | [`PlanePlugin`] | `gather-planes` |
+//! | `Triangle` | [`TrianglePlugin`] | `gather-triangles` |
+//! | `Polygon` | [`PolygonPlugin`] | `gather-polygons` |
 
 pub mod plane;
+pub mod polygon;
 pub mod sphere;
+pub mod triangle;
 
 pub use plane::{Plane, PlanePlugin};
+pub use polygon::{Polygon, PolygonPlugin};
 pub use sphere::{Sphere, SpherePlugin};
+pub use triangle::{Triangle, TrianglePlugin};

@@ -1,0 +1,602 @@
+//! Single triangles: the watertight ray/triangle test (Woop, Benthin, Wald 2013, in pbrt-v4's
+//! form, `robustness.md` B.3) in f64, hit points interpolated from the vertices with pbrt's
+//! error bound, and the legacy normal and barycentric texture coordinates.
+
+use raystage_core::float::{difference_of_products, gamma};
+use raystage_core::validate::check_point;
+use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
+use raystage_engine::{
+    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+};
+use serde::{Deserialize, Serialize};
+
+/// Triangle component: three vertices and optional per-vertex texture coordinates.
+///
+/// The geometric normal is the legacy `normalize((v0 - v1) x (v0 - v2))`, never flipped
+/// (everything is two-sided; shading picks the side). `uvs` are the legacy `image-vert1..3:`
+/// values: fractions of the image size with v pointing down (row 0 is the top).
+///
+/// ```ron
+/// { "Triangle": (vertices: [(0, 0, 0), (2, 0, 0), (0, 0, 2)]), "Solid": (color: (1, 0, 0)) }
+/// { "Triangle": (vertices: [(0, 0, 0), (2, 0, 0), (0, 0, 2)],
+///                uvs: Some([(0, 1), (1, 1), (0, 0)])),
+///   "Image": (path: "textures/earth2.ppm") }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Triangle {
+    /// Vertices `v0, v1, v2` (a RON list of exactly three points).
+    #[serde(with = "three")]
+    pub vertices: [DVec3; 3],
+    /// Texture coordinates of `v0, v1, v2` (fractions of the image, v down), if textured.
+    #[serde(default, skip_serializing_if = "Option::is_none", with = "three_opt")]
+    pub uvs: Option<[DVec2; 3]>,
+}
+
+/// `[T; 3]` as a list (`[a, b, c]`), like polygon vertices, instead of serde's tuple form.
+mod three {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer, T: Serialize>(v: &[T; 3], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v)
+    }
+
+    pub fn deserialize<'de, D, T>(d: D) -> Result<[T; 3], D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        let v = Vec::<T>::deserialize(d)?;
+        let n = v.len();
+        <[T; 3]>::try_from(v).map_err(|_| D::Error::custom(format!("expected 3 entries, got {n}")))
+    }
+}
+
+/// `Option<[T; 3]>` as `Some([a, b, c])`.
+mod three_opt {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[allow(clippy::ref_option, reason = "the signature serde's `with` requires")]
+    pub fn serialize<S, T>(v: &Option<[T; 3]>, s: S) -> Result<S::Ok, S::Error>
+    where
+        S: Serializer,
+        T: Serialize,
+    {
+        v.as_ref().map(<[T; 3]>::as_slice).serialize(s)
+    }
+
+    pub fn deserialize<'de, D, T>(d: D) -> Result<Option<[T; 3]>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        let Some(v) = Option::<Vec<T>>::deserialize(d)? else {
+            return Ok(None);
+        };
+        let n = v.len();
+        <[T; 3]>::try_from(v)
+            .map(Some)
+            .map_err(|_| D::Error::custom(format!("expected 3 entries, got {n}")))
+    }
+}
+
+impl Validate for Triangle {
+    fn validate(&self) -> Result<(), String> {
+        TriangleShape::try_new(self).map(|_| ())
+    }
+}
+
+/// A triangle prepared for intersection: the component plus its unit legacy normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleShape {
+    p: [DVec3; 3],
+    n: DVec3,
+    uvs: Option<[DVec2; 3]>,
+}
+
+impl TriangleShape {
+    /// From the component; `Err` says why it cannot be intersected (non-finite or huge
+    /// coordinates, zero area).
+    pub fn try_new(t: &Triangle) -> Result<Self, String> {
+        for (i, v) in t.vertices.iter().enumerate() {
+            check_point(&format!("triangle vertex {i}"), *v)?;
+        }
+        if let Some(uvs) = &t.uvs
+            && let Some(i) = uvs.iter().position(|uv| !uv.is_finite())
+        {
+            return Err(format!("triangle uv {i} must be finite, got {}", uvs[i]));
+        }
+        let [v0, v1, v2] = t.vertices;
+        // Also the watertight test's precondition (B.3): a degenerate triangle has no plane.
+        let n = (v0 - v1).cross(v0 - v2).try_normalize().ok_or_else(|| {
+            format!(
+                "triangle has zero area (its vertices {v0}, {v1}, {v2} coincide or are \
+                 collinear): it has no normal and cannot be hit"
+            )
+        })?;
+        Ok(Self {
+            p: t.vertices,
+            n,
+            uvs: t.uvs,
+        })
+    }
+
+    /// Unit legacy normal `normalize((v0 - v1) x (v0 - v2))`.
+    #[must_use]
+    pub fn normal(&self) -> DVec3 {
+        self.n
+    }
+
+    /// The watertight test: `(t, b0, b1, b2)` for a hit with `t_err < t < t_max`, where `b_i`
+    /// is the barycentric weight of vertex `i`.
+    ///
+    /// The edge functions use Kahan's difference of products, whose relative error is at most
+    /// 2 ulps (Jeannerod, Louvet and Muller 2013): their signs are exact, so pbrt's
+    /// "recompute in higher precision when an edge function is 0" fallback is implied, and two
+    /// triangles sharing an edge see exactly opposite signs for it (the watertight property).
+    #[inline]
+    #[must_use]
+    #[allow(
+        clippy::neg_cmp_op_on_partial_ord,
+        reason = "`!(x > y)` is the NaN-safe form: NaN rejects (robustness.md case 14)"
+    )]
+    pub fn intersect_bary(&self, ray: &Ray, t_max: f64) -> Option<(f64, f64, f64, f64)> {
+        let d = ray.dir;
+        // Permute so that the ray's major axis becomes z.
+        let ad = d.abs();
+        let kz = if ad.x > ad.y {
+            if ad.x > ad.z { 0 } else { 2 }
+        } else if ad.y > ad.z {
+            1
+        } else {
+            2
+        };
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
+        if !(d[kz] != 0.0) {
+            return None; // zero or NaN direction
+        }
+        let sx = -d[kx] / d[kz];
+        let sy = -d[ky] / d[kz];
+        let sz = 1.0 / d[kz];
+        // Translate to the origin, permute, shear so that the ray is +z.
+        let sheared = |v: DVec3| {
+            let q = v - ray.origin;
+            DVec3::new(q[kx] + sx * q[kz], q[ky] + sy * q[kz], q[kz])
+        };
+        let a = sheared(self.p[0]);
+        let b = sheared(self.p[1]);
+        let c = sheared(self.p[2]);
+        let e0 = difference_of_products(b.x, c.y, b.y, c.x);
+        let e1 = difference_of_products(c.x, a.y, c.y, a.x);
+        let e2 = difference_of_products(a.x, b.y, a.y, b.x);
+        // Positive forms, so that NaN rejects.
+        let all_pos = e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0;
+        let all_neg = e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0;
+        if !(all_pos || all_neg) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if !(det != 0.0) {
+            return None;
+        }
+        let (az, bz, cz) = (a.z * sz, b.z * sz, c.z * sz);
+        let ts = e0 * az + e1 * bz + e2 * cz;
+        let in_range = if det > 0.0 {
+            ts > 0.0 && ts < t_max * det
+        } else {
+            ts < 0.0 && ts > t_max * det
+        };
+        if !in_range {
+            return None;
+        }
+        let inv_det = 1.0 / det;
+        let t = ts * inv_det;
+        // pbrt-v4's conservative bound on the error of t: closer than that may be the surface
+        // the ray starts on.
+        let max_z = az.abs().max(bz.abs()).max(cz.abs());
+        let max_x = a.x.abs().max(b.x.abs()).max(c.x.abs());
+        let max_y = a.y.abs().max(b.y.abs()).max(c.y.abs());
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_z = gamma(3) * max_z;
+        let delta_x = gamma(5) * (max_x + max_z);
+        let delta_y = gamma(5) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let delta_t =
+            3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
+        if !(t > delta_t && t < t_max) {
+            return None;
+        }
+        Some((t, e0 * inv_det, e1 * inv_det, e2 * inv_det))
+    }
+
+    /// Hit point `sum b_i p_i` and its error bound `gamma(7) sum |b_i p_i|` (pbrt-v4).
+    #[must_use]
+    pub fn point(&self, b0: f64, b1: f64) -> (DVec3, DVec3) {
+        let b2 = 1.0 - b0 - b1;
+        let (q0, q1, q2) = (self.p[0] * b0, self.p[1] * b1, self.p[2] * b2);
+        // v0's term added last (NVIDIA 2023): the two small terms first.
+        let p = (q1 + q2) + q0;
+        (p, gamma(7) * (q0.abs() + q1.abs() + q2.abs()))
+    }
+}
+
+impl Shape for TriangleShape {
+    #[inline]
+    fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
+        let (t, b0, b1, _) = self.intersect_bary(ray, t_max)?;
+        Some(ShapeHit {
+            t,
+            param: DVec2::new(b0, b1),
+            sub: 0,
+        })
+    }
+
+    fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        // The report's barycentrics: u weighs v0, v weighs v1, w = 1 - u - v weighs v2.
+        let (u, v) = (hit.param.x, hit.param.y);
+        let (p, p_error) = self.point(u, v);
+        let (uv, uv_kind) = match &self.uvs {
+            Some(t) => (
+                t[0] * u + t[1] * v + t[2] * (1.0 - u - v),
+                UvKind::Barycentric,
+            ),
+            None => (DVec2::new(u, v), UvKind::None),
+        };
+        SurfaceHit {
+            p,
+            p_error,
+            n: self.n,
+            shading_n: self.n,
+            uv,
+            uv_kind,
+        }
+    }
+
+    fn bounds(&self) -> Option<Aabb> {
+        Some(Aabb::from_corners(self.p[0], self.p[1]).grow(self.p[2]))
+    }
+}
+
+/// Registers `Triangle` and the `gather-triangles` stage.
+pub struct TrianglePlugin;
+
+impl Plugin for TrianglePlugin {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.register_component::<Triangle>("Triangle");
+        b.add_stage(
+            Stage::world("gather-triangles", Phase::Extract, gather)
+                .about("copy Triangle components into a flat triangle table")
+                .needs(Need::entities::<Triangle>("Triangle"))
+                .needs(Need::Resource("scene-tables"))
+                .writes(&["shape-table:triangle"]),
+        );
+    }
+}
+
+fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let tables = cx
+        .resources
+        .get_mut::<SceneTables>()
+        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let mut table = raystage_core::ShapeTable::<TriangleShape>::new("triangle");
+    for (e, tri) in tables.entities_with::<Triangle>(cx.world) {
+        // Scene files were validated at load; worlds built in code are checked here.
+        let shape = TriangleShape::try_new(&tri).map_err(StageError::new)?;
+        table.push(shape, tables.object_of(e));
+    }
+    tables.shape_sets.push(Box::new(table));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use raystage_core::float::offset_ray_origin;
+
+    fn tri(v0: DVec3, v1: DVec3, v2: DVec3) -> TriangleShape {
+        TriangleShape::try_new(&Triangle {
+            vertices: [v0, v1, v2],
+            uvs: None,
+        })
+        .unwrap()
+    }
+
+    fn unit() -> TriangleShape {
+        tri(DVec3::ZERO, DVec3::X, DVec3::Y)
+    }
+
+    #[test]
+    fn hits_inside_and_misses_outside() {
+        let t = unit();
+        let h = t.intersect(&Ray::new(DVec3::new(0.25, 0.25, 2.0), -DVec3::Z * 2.0), 1e9);
+        let h = h.unwrap();
+        assert!((h.t - 1.0).abs() < 1e-12, "t in units of the direction");
+        // Barycentrics: the point (0.25, 0.25) = 0.5 v0 + 0.25 v1 + 0.25 v2.
+        assert!((h.param - DVec2::new(0.5, 0.25)).length() < 1e-12);
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.6, 0.6, 2.0), -DVec3::Z), 1e9)
+                .is_none()
+        );
+        // From behind: two-sided.
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.2, 0.2, -2.0), DVec3::Z), 1e9)
+                .is_some()
+        );
+        // Behind the origin, and beyond t_max.
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.2, 0.2, 2.0), DVec3::Z), 1e9)
+                .is_none()
+        );
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.2, 0.2, 2.0), -DVec3::Z), 2.0)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn legacy_normal_is_not_flipped() {
+        // (v0 - v1) x (v0 - v2) = (-X) x (-Y) = +Z.
+        assert_eq!(unit().normal(), DVec3::Z);
+        let flipped = tri(DVec3::ZERO, DVec3::Y, DVec3::X);
+        assert_eq!(flipped.normal(), -DVec3::Z);
+        let h = flipped
+            .intersect(&Ray::new(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z), 9.0)
+            .unwrap();
+        let s = flipped.surface(&Ray::new(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z), &h);
+        assert_eq!(s.n, -DVec3::Z);
+    }
+
+    #[test]
+    fn nan_zero_and_parallel_rays_miss() {
+        let t = unit();
+        assert!(t.intersect(&Ray::new(DVec3::NAN, DVec3::Z), 1e9).is_none());
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.2, 0.2, 1.0), DVec3::NAN), 1e9)
+                .is_none()
+        );
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.2, 0.2, 1.0), DVec3::ZERO), 1e9)
+                .is_none()
+        );
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(-1.0, 0.2, 0.0), DVec3::X), 1e9)
+                .is_none()
+        );
+        assert!(
+            t.intersect(&Ray::new(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z), f64::NAN)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn validation_rejects_degenerate_and_bad_input() {
+        let v = |vertices| {
+            Triangle {
+                vertices,
+                uvs: None,
+            }
+            .validate()
+        };
+        let err = v([DVec3::ZERO, DVec3::X, DVec3::X * 2.0]).unwrap_err();
+        assert!(err.contains("zero area"), "{err}");
+        assert!(
+            v([DVec3::ZERO, DVec3::ZERO, DVec3::Y])
+                .unwrap_err()
+                .contains("zero area")
+        );
+        assert!(v([DVec3::ZERO, DVec3::X, DVec3::splat(f64::NAN)]).is_err());
+        assert!(v([DVec3::ZERO, DVec3::X, DVec3::splat(1e19)]).is_err());
+        assert!(v([DVec3::ZERO, DVec3::X, DVec3::Y]).is_ok());
+        let bad_uv = Triangle {
+            vertices: [DVec3::ZERO, DVec3::X, DVec3::Y],
+            uvs: Some([DVec2::ZERO, DVec2::ONE, DVec2::NAN]),
+        };
+        assert!(bad_uv.validate().is_err());
+    }
+
+    #[test]
+    fn barycentric_uvs_at_the_corners() {
+        let uvs = [
+            DVec2::new(0.1, 0.2),
+            DVec2::new(0.9, 0.3),
+            DVec2::new(0.5, 0.8),
+        ];
+        let vertices = [
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 2.0),
+        ];
+        let t = TriangleShape::try_new(&Triangle {
+            vertices,
+            uvs: Some(uvs),
+        })
+        .unwrap();
+        for (i, v) in vertices.iter().enumerate() {
+            // Aim a hair inside the corner, towards the centroid.
+            let c = (vertices[0] + vertices[1] + vertices[2]) / 3.0;
+            let target = *v + (c - *v) * 1e-9;
+            let origin = target - DVec3::Y * 3.0;
+            let ray = Ray::new(origin, target - origin);
+            let h = t.intersect(&ray, f64::INFINITY).unwrap();
+            let s = t.surface(&ray, &h);
+            assert_eq!(s.uv_kind, UvKind::Barycentric);
+            assert!((s.uv - uvs[i]).length() < 1e-8, "corner {i}: {}", s.uv);
+            assert!((s.p - target).length() < 1e-12);
+        }
+        let plain = unit();
+        let ray = Ray::new(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z);
+        let s = plain.surface(&ray, &plain.intersect(&ray, 9.0).unwrap());
+        assert_eq!(s.uv_kind, UvKind::None);
+    }
+
+    #[test]
+    fn ron_lists_round_trip() {
+        let t: Triangle = ron::from_str(
+            "(vertices: [(0, 0, 0), (1, 0, 0), (0, 1, 0)], uvs: Some([(0, 1), (1, 1), (0, 0)]))",
+        )
+        .unwrap();
+        assert_eq!(t.vertices[1], DVec3::X);
+        assert_eq!(t.uvs.unwrap()[2], DVec2::ZERO);
+        assert_eq!(
+            ron::from_str::<Triangle>(&ron::to_string(&t).unwrap()).unwrap(),
+            t
+        );
+        let plain: Triangle =
+            ron::from_str("(vertices: [(0, 0, 0), (1, 0, 0), (0, 1, 0)])").unwrap();
+        assert_eq!(plain.uvs, None);
+        assert!(!ron::to_string(&plain).unwrap().contains("uvs"));
+        let e = ron::from_str::<Triangle>("(vertices: [(0, 0, 0), (1, 0, 0)])").unwrap_err();
+        assert!(e.to_string().contains("expected 3 entries, got 2"), "{e}");
+    }
+
+    #[test]
+    fn bounds_cover_the_vertices() {
+        let b = tri(
+            DVec3::new(-1.0, 2.0, 0.0),
+            DVec3::new(3.0, -1.0, 1.0),
+            DVec3::Z * 5.0,
+        )
+        .bounds()
+        .unwrap();
+        assert_eq!(b.min, DVec3::new(-1.0, -1.0, 0.0));
+        assert_eq!(b.max, DVec3::new(3.0, 2.0, 5.0));
+    }
+
+    /// Tiny deterministic generator (no dev-dependency needed for a plain loop).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn shared_edge_rays(offset: DVec3, scale: f64, nonplanar: f64) -> (usize, usize) {
+        // Two triangles sharing the edge a-b, slightly non-planar.
+        let a = offset + DVec3::new(-1.0, -0.7, 0.0) * scale;
+        let b = offset + DVec3::new(0.9, 1.1, 0.0) * scale;
+        let c = offset + DVec3::new(1.3, -1.2, nonplanar) * scale;
+        let d = offset + DVec3::new(-1.1, 1.0, -nonplanar) * scale;
+        let t1 = tri(a, b, c);
+        let t2 = tri(b, a, d);
+        let mut rng = Lcg(0x5eed ^ scale.to_bits());
+        let (mut zero, mut two) = (0, 0);
+        for _ in 0..100_000 {
+            let s = rng.next();
+            let target = a + (b - a) * s;
+            let dir = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, -1.0);
+            let origin = target - dir * (3.0 * scale);
+            let ray = Ray::new(origin, target - origin);
+            let n = usize::from(t1.intersect(&ray, f64::INFINITY).is_some())
+                + usize::from(t2.intersect(&ray, f64::INFINITY).is_some());
+            zero += usize::from(n == 0);
+            two += usize::from(n == 2);
+        }
+        (zero, two)
+    }
+
+    #[test]
+    fn shared_edge_is_watertight() {
+        for (offset, scale) in [
+            (DVec3::ZERO, 1.0),
+            (DVec3::new(148_376.0, 1234.0, -223_423.0), 1.0),
+            (DVec3::new(1e5, -1e5, 1e5), 1e-3),
+            (DVec3::ZERO, 1e5),
+        ] {
+            let (zero, two) = shared_edge_rays(offset, scale, 0.05);
+            assert_eq!(
+                zero, 0,
+                "rays through the shared edge missed both (offset {offset}, scale {scale})"
+            );
+            // Double hits happen only for rays that lie exactly on the edge's line after
+            // rounding: rare.
+            assert!(two < 1000, "{two} double hits");
+        }
+    }
+
+    #[test]
+    fn shared_vertex_fan_is_watertight() {
+        // A fan of 8 slightly non-planar triangles around the centre vertex.
+        let c = DVec3::new(0.3, -0.2, 0.0);
+        let ring: Vec<DVec3> = (0..8)
+            .map(|i| {
+                let a = f64::from(i) * std::f64::consts::TAU / 8.0;
+                c + DVec3::new(a.cos(), a.sin(), if i % 2 == 0 { 0.05 } else { -0.05 })
+            })
+            .collect();
+        let fan: Vec<TriangleShape> = (0..8).map(|i| tri(c, ring[i], ring[(i + 1) % 8])).collect();
+        let mut rng = Lcg(7);
+        for _ in 0..20_000 {
+            let dir = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, -1.0);
+            let ray = Ray::new(c - dir * 3.0, dir);
+            assert!(
+                fan.iter()
+                    .any(|t| t.intersect(&ray, f64::INFINITY).is_some())
+            );
+        }
+    }
+
+    #[test]
+    fn grazing_and_tiny_triangles() {
+        // Scale-invariance sweep (case 15): legs from 1e-6 to 1e6.
+        for e in -6..=6 {
+            let s = 10f64.powi(e);
+            let t = tri(DVec3::ZERO, DVec3::X * s, DVec3::Y * s);
+            let ray = Ray::new(DVec3::new(0.25 * s, 0.25 * s, s), -DVec3::Z);
+            assert!(t.intersect(&ray, f64::INFINITY).is_some(), "scale {s}");
+        }
+        // Huge coordinates: finite hit or none, never NaN.
+        let t = tri(
+            DVec3::splat(1e17),
+            DVec3::new(-1e17, 1e17, 1e17),
+            DVec3::new(1e17, -1e17, 0.0),
+        );
+        if let Some(h) = t.intersect(&Ray::new(DVec3::ZERO, DVec3::splat(1.0)), f64::INFINITY) {
+            assert!(h.t.is_finite() && h.param.is_finite());
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn aimed_rays_hit_and_spawned_rays_do_not_rehit(
+            scale_exp in -3.0f64..5.0, far in 0.0f64..1e5,
+            p in prop::array::uniform9(-1.0f64..1.0),
+            b0 in 0.01f64..0.98, b1f in 0.01f64..0.99,
+            od in prop::array::uniform3(-1.0f64..1.0),
+        ) {
+            let s = 10f64.powf(scale_exp);
+            let base = DVec3::new(far, -far * 0.7, far * 0.3);
+            let v = |i: usize| base + DVec3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]) * s;
+            let triangle = Triangle { vertices: [v(0), v(1), v(2)], uvs: None };
+            let Ok(t) = TriangleShape::try_new(&triangle) else { return Ok(()) };
+            // Skip slivers: their normal is not meaningful for the aimed ray below.
+            let area = (v(1) - v(0)).cross(v(2) - v(0)).length();
+            prop_assume!(area > 1e-3 * s * s);
+            let b1 = (1.0 - b0) * b1f;
+            let (target, _) = t.point(b0, b1);
+            let mut off = DVec3::from(od);
+            if off.dot(t.normal()).abs() < 0.2 {
+                off += t.normal();
+            }
+            let origin = target + off * (2.0 * s);
+            let ray = Ray::new(origin, target - origin);
+            let h = t.intersect(&ray, f64::INFINITY);
+            prop_assert!(h.is_some(), "aimed ray missed");
+            let sh = t.surface(&ray, &h.unwrap());
+            prop_assert!((sh.p - target).length() <= 1e-9 * (s + far));
+            let d = ray.dir;
+            let refl = d - 2.0 * d.dot(sh.n) * sh.n;
+            let o = offset_ray_origin(sh.p, sh.p_error, sh.n, refl);
+            prop_assert!(t.intersect(&Ray::new(o, refl), f64::INFINITY).is_none(), "re-hit");
+            let o = offset_ray_origin(sh.p, sh.p_error, sh.n, d);
+            prop_assert!(t.intersect(&Ray::new(o, d), f64::INFINITY).is_none(), "re-hit through");
+        }
+    }
+}
