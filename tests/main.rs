@@ -3,6 +3,7 @@
 mod common;
 mod determinism;
 mod golden;
+mod legacy;
 mod plan;
 mod ron_errors;
 mod shading;

@@ -55,11 +55,16 @@ pub trait ShapeSet: Send + Sync {
         let mut best: Option<(u32, ShapeHit)> = None;
         let mut t_best = t_max;
         for prim in 0..self.len() as u32 {
-            if let Some(h) = self.intersect_prim(prim, ray, next_up(t_best)) {
-                if better(h.t, self.object(prim), best.map(|(p, b)| (b.t, self.object(p))), t_max) {
-                    t_best = h.t;
-                    best = Some((prim, h));
-                }
+            if let Some(h) = self.intersect_prim(prim, ray, next_up(t_best))
+                && better(
+                    h.t,
+                    self.object(prim),
+                    best.map(|(p, b)| (b.t, self.object(p))),
+                    t_max,
+                )
+            {
+                t_best = h.t;
+                best = Some((prim, h));
             }
         }
         best
@@ -151,12 +156,12 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         let mut best_key: Option<(f64, u32)> = None;
         let mut limit = next_up(t_max);
         for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
-            if let Some(h) = shape.intersect(ray, limit) {
-                if better(h.t, object, best_key, t_max) {
-                    best = Some((i as u32, h));
-                    best_key = Some((h.t, object));
-                    limit = next_up(h.t);
-                }
+            if let Some(h) = shape.intersect(ray, limit)
+                && better(h.t, object, best_key, t_max)
+            {
+                best = Some((i as u32, h));
+                best_key = Some((h.t, object));
+                limit = next_up(h.t);
             }
         }
         best

@@ -279,6 +279,28 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+/// Adds a space after `,` and `:` outside strings: compact RON made readable on one line.
+fn spaced(compact: &str) -> String {
+    let mut out = String::with_capacity(compact.len() * 5 / 4);
+    let mut in_string = false;
+    let mut escaped = false;
+    for c in compact.chars() {
+        out.push(c);
+        if in_string {
+            match (escaped, c) {
+                (false, '\\') => escaped = true,
+                (false, '"') => in_string = false,
+                _ => escaped = false,
+            }
+        } else if c == '"' {
+            in_string = true;
+        } else if c == ',' || c == ':' {
+            out.push(' ');
+        }
+    }
+    out
+}
+
 /// Writes a world and settings as scene text that [`load`] reads back to the same values.
 /// `comments` are placed above the entity with the same index.
 pub fn write(
@@ -313,9 +335,19 @@ pub fn write(
             }
         }
         let mut parts = Vec::new();
-        for entry in registry.iter() {
+        // Name first, then what the entity is (plugin components), then core properties.
+        let ordered = registry
+            .iter()
+            .filter(|c| c.name == "Name")
+            .chain(registry.iter().filter(|c| c.plugin != "core"))
+            .chain(
+                registry
+                    .iter()
+                    .filter(|c| c.plugin == "core" && c.name != "Name"),
+            );
+        for entry in ordered {
             if let Some(v) = entry.serialize(world, *e) {
-                parts.push(format!("\"{}\": {}", entry.name, v?));
+                parts.push(format!("\"{}\": {}", entry.name, spaced(&v?)));
             }
         }
         let _ = writeln!(out, "        {{ {} }},", parts.join(", "));

@@ -43,10 +43,39 @@ pub(crate) fn check_text<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, Le
         }
         Err(_) => "",
     };
-    match nul {
-        Some(n) => Err(bad(n, "NUL byte")),
-        None => Ok(text),
+    if let Some(n) = nul {
+        return Err(bad(n, "NUL byte"));
     }
+    check_line_lengths(text, file)?;
+    Ok(text)
+}
+
+/// Longest line a scene may have. The longest real command is a few dozen bytes; a line this
+/// long is a wrong file, and quoting it in diagnostics would flood the terminal.
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+fn check_line_lengths(text: &str, file: &Path) -> Result<(), LegacyError> {
+    for (number, line) in lines(text) {
+        if line.len() > MAX_LINE_BYTES {
+            let excerpt: String = line.chars().take(60).collect();
+            let d = Diagnostic::at(
+                Severity::Error,
+                file,
+                number,
+                &excerpt,
+                0,
+                excerpt.len(),
+                format!(
+                    "line {number} is {} bytes long; scene lines are at most {MAX_LINE_BYTES} bytes",
+                    line.len()
+                ),
+            );
+            return Err(LegacyError::Parse(vec![d.with_help(
+                "is this a scene file? every command fits on a short line",
+            )]));
+        }
+    }
+    Ok(())
 }
 
 /// Splits text into `(line number, line without terminator)`; `\r\n` and `\n` both end a line.

@@ -1,6 +1,7 @@
 //! The `raystage` command line: scene loading by format, and the subcommands.
 
 pub mod diagnostics;
+pub mod legacy_import;
 pub mod scene_load;
 
-pub use scene_load::{SceneFormat, load_scene};
+pub use scene_load::{Loaded, SceneFormat, load_scene};

@@ -50,6 +50,14 @@ enum Command {
     },
     /// List every registered stage: phase, plugin, needs, writes.
     Stages,
+    /// Convert a legacy .nic scene to a RON world.
+    Convert {
+        /// Legacy scene.
+        input: PathBuf,
+        /// RON file to write (default: beside the input, with extension .ron).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -86,6 +94,15 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 print!("{plan}");
             }
+            Ok(())
+        }
+        Command::Convert { input, output } => {
+            let out = output.unwrap_or_else(|| input.with_extension("ron"));
+            let e = engine();
+            let text = raystage::scene_load::convert_legacy(&input, &out, &e)?;
+            raystage_engine::output::write_atomic(&out, text.as_bytes())
+                .map_err(anyhow::Error::msg)?;
+            println!("wrote {}", out.display());
             Ok(())
         }
         Command::Stages => {
@@ -133,7 +150,12 @@ fn render(
     quiet: bool,
 ) -> Result<()> {
     let mut e = engine();
-    load_scene(&mut e, scene)?;
+    let loaded = load_scene(&mut e, scene)?;
+    if !quiet {
+        for w in &loaded.warnings {
+            eprintln!("{w}");
+        }
+    }
     let out = set_output(&mut e, scene, output)?;
     if let Some(s) = seed {
         e.settings_mut().seed = s;
@@ -187,6 +209,24 @@ fn render(
     }
     if !quiet {
         print_summary(&report, &out, pool.current_num_threads());
+    }
+    if let Some(log) = &loaded.log_file {
+        // The original appended these two facts to its `output:` log.
+        let prims = e
+            .resources()
+            .get::<raystage_engine::SceneGeometry>()
+            .map_or(0, |g| g.primitive_count());
+        let line = format!(
+            "Number of primatives: {prims}\nRender time: {:.3}\n",
+            report.wall_seconds
+        );
+        use std::io::Write as _;
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(log)
+            .and_then(|mut f| f.write_all(line.as_bytes()))
+            .with_context(|| format!("cannot append to the output: log {}", log.display()))?;
     }
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! Loads a scene file into an engine, choosing the format by extension or content.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use raystage_engine::Engine;
@@ -37,25 +37,102 @@ impl SceneFormat {
     }
 }
 
-/// Loads `path` into `engine` (replacing its world and settings).
-pub fn load_scene(engine: &mut Engine, path: &Path) -> Result<SceneFormat> {
+/// What loading found besides the scene.
+#[derive(Debug, Default)]
+pub struct Loaded {
+    /// The format it was read as.
+    pub format: Option<SceneFormat>,
+    /// Warnings to show the user (legacy files: ignored lines, properties with no effect).
+    pub warnings: Vec<String>,
+    /// Legacy `output:` log: the render appends the primitive count and render time to it.
+    pub log_file: Option<PathBuf>,
+}
+
+fn read_text(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
+    if let Some(at) = bytes.iter().position(|&b| b == 0) {
+        anyhow::bail!(
+            "{}: not a text file (NUL byte at offset {at})",
+            path.display()
+        );
+    }
+    String::from_utf8(bytes).map_err(|e| {
         anyhow::anyhow!(
             "{}: not a text file (invalid UTF-8 at byte {})",
             path.display(),
             e.utf8_error().valid_up_to()
         )
-    })?;
+    })
+}
+
+/// Parses a legacy file, turning its diagnostics into one readable error.
+pub fn parse_legacy(path: &Path) -> Result<raystage_legacy::LegacyScene> {
+    raystage_legacy::parse_file(path).map_err(|e| anyhow::anyhow!(legacy_error(&e)))
+}
+
+fn legacy_error(e: &raystage_legacy::LegacyError) -> String {
+    match e {
+        raystage_legacy::LegacyError::Parse(diags) => {
+            let mut s: Vec<String> = diags.iter().map(ToString::to_string).collect();
+            if s.is_empty() {
+                s.push(e.to_string());
+            }
+            s.join("\n")
+        }
+        other => other.to_string(),
+    }
+}
+
+/// Loads `path` into `engine` (replacing its world and settings).
+pub fn load_scene(engine: &mut Engine, path: &Path) -> Result<Loaded> {
+    let text = read_text(path)?;
     let format = SceneFormat::detect(path, &text);
+    let mut loaded = Loaded {
+        format: Some(format),
+        ..Loaded::default()
+    };
     match format {
         SceneFormat::Ron => engine
             .load_scene_str(&text, path)
             .map_err(|e| anyhow::anyhow!(crate::diagnostics::render_scene_error(&e, &text)))?,
-        SceneFormat::Legacy => anyhow::bail!(
-            "{}: legacy .nic scenes are not supported by this build yet",
-            path.display()
-        ),
+        SceneFormat::Legacy => {
+            let scene = parse_legacy(path)?;
+            loaded.warnings = scene.warnings.iter().map(ToString::to_string).collect();
+            loaded.log_file = scene.output_log.as_ref().map(PathBuf::from);
+            let dir = path.parent().unwrap_or(Path::new(""));
+            let imported = crate::legacy_import::import(&scene, dir);
+            engine.set_scene(imported.world, imported.settings, Some(path));
+        }
     }
-    Ok(format)
+    Ok(loaded)
+}
+
+/// Converts a legacy scene to RON text for a file at `out` (image paths relative to it).
+pub fn convert_legacy(input: &Path, out: &Path, engine: &Engine) -> Result<String> {
+    let scene = parse_legacy(input)?;
+    let out_dir = out.parent().unwrap_or(Path::new(""));
+    // Paths resolved by the parser are relative to the input's directory; re-root them.
+    let in_dir = input.parent().unwrap_or(Path::new(""));
+    let imported = crate::legacy_import::import(&scene, in_dir);
+    if out_dir != in_dir {
+        // Image paths inside the input's directory were written relative to it; they stay
+        // valid only if the RON lands in the same directory.
+        anyhow::ensure!(
+            !imported
+                .world
+                .iter()
+                .any(|e| e.has::<raystage_textures::Image>()),
+            "write the converted file beside {} (it references images by relative path)",
+            input.display()
+        );
+    }
+    let header = imported.header.join("\n");
+    raystage_engine::scene_file::write(
+        &imported.world,
+        &imported.settings,
+        engine.registry(),
+        &header,
+        &imported.comments,
+    )
+    .map_err(|e| anyhow::anyhow!("cannot write RON: {e}"))
 }
