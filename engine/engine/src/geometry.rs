@@ -50,10 +50,17 @@ impl SceneGeometry {
         let mut best: Option<SceneHit> = None;
         for (si, set) in self.sets.iter().enumerate() {
             let limit = best.map_or(t_max, |b| next_up(b.hit.t));
-            let Some((prim, h)) = set.closest(ray, limit) else { continue };
+            let Some((prim, h)) = set.closest(ray, limit) else {
+                continue;
+            };
             let object = set.object(prim);
             if better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max) {
-                best = Some(SceneHit { set: si as u32, prim, object, hit: h });
+                best = Some(SceneHit {
+                    set: si as u32,
+                    prim,
+                    object,
+                    hit: h,
+                });
             }
         }
         best
@@ -72,4 +79,3 @@ impl SceneGeometry {
         self.sets[hit.set as usize].surface(hit.prim, ray, &hit.hit)
     }
 }
-
