@@ -68,11 +68,12 @@ mod tests {
 
     #[test]
     fn difference_of_products_is_exact_where_naive_cancels() {
-        let a = 1.0 + f64::EPSILON;
-        let naive = a * a - 1.0;
-        let dop = difference_of_products(a, a, 1.0, 1.0);
-        assert!((dop - (2.0 * f64::EPSILON + f64::EPSILON * f64::EPSILON)).abs() < 1e-40);
-        assert!(naive != dop);
+        // (1 + 2^-30)(1 - 2^-30) - 1 = -2^-60 exactly; the naive product rounds to 1.
+        let (a, b) = (1.0 + 2f64.powi(-30), 1.0 - 2f64.powi(-30));
+        let naive = a * b - 1.0;
+        let dop = difference_of_products(a, b, 1.0, 1.0);
+        assert_eq!(dop, -(2f64.powi(-60)));
+        assert_eq!(naive, 0.0);
     }
 
     #[test]

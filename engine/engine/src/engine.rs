@@ -420,9 +420,9 @@ impl Engine {
             settings: &self.settings,
             resources: &mut self.resources,
         };
-        f(&mut cx).map_err(|source| EngineError::Stage {
+        f(&mut cx).map_err(|cause| EngineError::Stage {
             stage: stage.name,
-            source,
+            cause,
         })?;
         Ok(StageTime {
             stage: stage.name,

@@ -56,12 +56,12 @@ impl StageError {
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
     /// A stage returned an error.
-    #[error("stage `{stage}` failed: {source}")]
+    #[error("stage `{stage}` failed: {cause}")]
     Stage {
         /// Stage name.
         stage: &'static str,
-        /// Cause.
-        source: StageError,
+        /// What the stage reported (in the message, not as a source, so chains print it once).
+        cause: StageError,
     },
     /// `run_until` named a stage that is not registered.
     #[error("no stage named `{0}`; `raystage stages` lists them")]

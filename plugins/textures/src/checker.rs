@@ -114,7 +114,11 @@ mod tests {
 
     #[test]
     fn parity_matches_the_legacy_rule() {
-        let c = Checker { color: Rgb::ZERO, color2: Rgb::ONE, scale: 2.0 };
+        let c = Checker {
+            color: Rgb::ZERO,
+            color2: Rgb::ONE,
+            scale: 2.0,
+        };
         // x in [0.001, 2): even cell; z = 0 < 0.001 flips once; y = 0.5 even.
         assert!(c.parity_3d(DVec3::new(0.5, 0.5, 0.0)));
         assert!(!c.parity_3d(DVec3::new(2.5, 0.5, 0.0)));

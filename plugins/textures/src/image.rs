@@ -296,9 +296,11 @@ impl Texture for ImageTexture {
             UvKind::Spherical => img.nearest(uv.x * w, h - uv.y * h),
             // Fractions of the image, v down.
             UvKind::Barycentric => img.nearest(uv.x * w, uv.y * h),
+            // Repeats every `scale` units; row 0 (the image's top) at the high-v end of each
+            // tile, so that a plane seen from above with +y up shows the image upright.
             UvKind::Planar => {
                 let f = |x: f64| (x / self.scale).rem_euclid(1.0);
-                img.nearest(f(uv.x) * w, f(uv.y) * h)
+                img.nearest(f(uv.x) * w, (1.0 - f(uv.y)) * h)
             }
             // Nothing to map by: a uniform colour that still looks like the image.
             UvKind::None => img.mean,
@@ -560,7 +562,8 @@ mod tests {
         let t = ImageTexture::new(coded(w, h), 2.5);
         let base = DVec2::new(0.25 * 2.5 + 0.01, 0.75 * 2.5 + 0.01);
         let c0 = t.eval(&hit(base, UvKind::Planar));
-        assert!(close(c0, Rgb::new(0.02, 0.03, 0.5)), "{c0}");
+        // Column 0.254 * 8 = 2; row (1 - 0.754) * 4 = 0.98 -> 0 (v grows upward on the plane).
+        assert!(close(c0, Rgb::new(0.02, 0.0, 0.5)), "{c0}");
         for (i, j) in [
             (1.0, 0.0),
             (0.0, 1.0),
@@ -571,9 +574,9 @@ mod tests {
             let c = t.eval(&hit(base + DVec2::new(i, j) * 2.5, UvKind::Planar));
             assert!(close(c, c0), "shift ({i}, {j}): {c}");
         }
-        // Just below a period boundary is the last texel, not past it.
+        // Just below a period boundary is the last column and the top row, not past them.
         let c = t.eval(&hit(DVec2::new(-1e-17, -1e-17), UvKind::Planar));
-        assert!(close(c, Rgb::new(0.07, 0.03, 0.5)), "{c}");
+        assert!(close(c, Rgb::new(0.07, 0.0, 0.5)), "{c}");
     }
 
     #[test]

@@ -48,7 +48,9 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
         .get_mut::<SceneTables>()
         .ok_or_else(|| StageError::new("index-objects did not run"))?;
     for (e, s) in tables.entities_with::<Solid>(cx.world) {
-        tables.texture_of.insert(e, TextureBinding::Constant(s.color));
+        tables
+            .texture_of
+            .insert(e, TextureBinding::Constant(s.color));
     }
     Ok(())
 }
