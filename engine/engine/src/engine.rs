@@ -71,7 +71,21 @@ impl EngineBuilder {
     where
         T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
     {
-        self.registry.register::<T>(name, self.current);
+        self.registry.register::<T>(name, self.current, &[]);
+        self
+    }
+
+    /// Registers component `T` with tags that stages can count by (see
+    /// [`crate::Need::Tagged`]); shapes with bounds use [`crate::stage::BOUNDED_SHAPE`].
+    pub fn register_tagged_component<T>(
+        &mut self,
+        name: &'static str,
+        tags: &'static [&'static str],
+    ) -> &mut Self
+    where
+        T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
+    {
+        self.registry.register::<T>(name, self.current, tags);
         self
     }
 
@@ -300,6 +314,7 @@ impl Engine {
             &PlanInput {
                 world: &self.world,
                 settings: &self.settings,
+                registry: &self.registry,
             },
         )
     }

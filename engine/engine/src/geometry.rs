@@ -17,15 +17,101 @@ pub struct SceneHit {
 }
 
 /// The scene's geometry for ray queries; built by the link stage from the shape tables.
+/// Without a top-level BVH every query scans every table (fastest for a handful of objects);
+/// [`SceneGeometry::build_top_level`] adds one over the bounded primitives, and unbounded ones
+/// (infinite planes) stay outside it.
 pub struct SceneGeometry {
     sets: Vec<Box<dyn ShapeSet>>,
+    top: Option<TopLevel>,
+}
+
+struct TopLevel {
+    bvh: raystage_bvh::Bvh,
+    refs: Vec<(u32, u32)>,
+    unbounded: Vec<(u32, u32)>,
+}
+
+/// What building the top-level BVH did.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TopLevelSummary {
+    /// Primitives in the BVH.
+    pub bounded: usize,
+    /// Primitives kept outside (no bounds).
+    pub unbounded: usize,
+    /// Build time in seconds.
+    pub build_seconds: f64,
+}
+
+/// f32 boxes that contain the f64 ones, widened so that the f32 rounding of a ray cannot make
+/// the box test reject a primitive the exact f64 test would hit.
+fn conservative_boxes(boxes: &[raystage_core::Aabb]) -> Vec<raystage_bvh::Aabb> {
+    let magnitude = boxes
+        .iter()
+        .map(|b| b.min.abs().max(b.max.abs()).max_element())
+        .fold(1.0f64, f64::max);
+    // A ray converted to f32 is off by about 2^-24 of its coordinates; allow 64x that.
+    let pad = magnitude * 2f64.powi(-18);
+    boxes
+        .iter()
+        .map(|b| {
+            let lo = (b.min - pad).as_vec3();
+            let hi = (b.max + pad).as_vec3();
+            raystage_bvh::Aabb::new(lo.map(f32::next_down), hi.map(f32::next_up))
+        })
+        .collect()
+}
+
+#[inline]
+fn up32(t: f64) -> f32 {
+    let f = t as f32;
+    if f.is_finite() { f.next_up() } else { f }
 }
 
 impl SceneGeometry {
     /// Geometry over these tables (in table order).
     #[must_use]
     pub fn new(sets: Vec<Box<dyn ShapeSet>>) -> Self {
-        Self { sets }
+        Self { sets, top: None }
+    }
+
+    /// Builds the top-level BVH over every bounded primitive.
+    pub fn build_top_level(&mut self) -> TopLevelSummary {
+        let start = std::time::Instant::now();
+        let mut refs = Vec::new();
+        let mut unbounded = Vec::new();
+        let mut boxes = Vec::new();
+        for (si, set) in self.sets.iter().enumerate() {
+            for p in 0..set.len() as u32 {
+                match set.bounds(p) {
+                    Some(b) if !b.is_empty() && b.min.is_finite() && b.max.is_finite() => {
+                        refs.push((si as u32, p));
+                        boxes.push(b);
+                    }
+                    _ => unbounded.push((si as u32, p)),
+                }
+            }
+        }
+        let bvh = raystage_bvh::Bvh::build(&conservative_boxes(&boxes));
+        let summary = TopLevelSummary {
+            bounded: refs.len(),
+            unbounded: unbounded.len(),
+            build_seconds: 0.0,
+        };
+        self.top = Some(TopLevel {
+            bvh,
+            refs,
+            unbounded,
+        });
+        TopLevelSummary {
+            build_seconds: start.elapsed().as_secs_f64(),
+            ..summary
+        }
+    }
+
+    /// Whether queries go through a top-level BVH.
+    #[must_use]
+    pub fn has_top_level(&self) -> bool {
+        self.top.is_some()
     }
 
     /// The tables.
@@ -70,7 +156,24 @@ impl SceneGeometry {
     #[inline]
     #[must_use]
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
-        ray.is_valid() && self.sets.iter().any(|set| set.occluded(ray, t_max))
+        if !ray.is_valid() {
+            return false;
+        }
+        if let Some(top) = &self.top {
+            if top
+                .unbounded
+                .iter()
+                .any(|&(s, p)| self.sets[s as usize].occluded_prim(p, ray, t_max))
+            {
+                return true;
+            }
+            let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
+            return top.bvh.traverse_any(&r32, up32(t_max), |i, _| {
+                let (s, p) = top.refs[i as usize];
+                self.sets[s as usize].occluded_prim(p, ray, t_max)
+            });
+        }
+        self.sets.iter().any(|set| set.occluded(ray, t_max))
     }
 
     /// Surface data of a hit.

@@ -121,6 +121,19 @@ fn check(
             Some(r) => Ok(format!("{r} available")),
             None => Err(format!("none of {} is produced", rs.join(", "))),
         },
+        Need::Tagged { tag, min, why } => {
+            let (n, names) = input.registry.count_tagged(input.world, tag);
+            let list = if names.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", names.join(", "))
+            };
+            if n >= *min {
+                Ok(format!("{n} {tag} entities{list}"))
+            } else {
+                Err(format!("{n} {tag} entities{list}, fewer than {min}: {why}"))
+            }
+        }
         Need::Condition { check, .. } => check(input),
     }
 }

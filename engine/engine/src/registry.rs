@@ -23,8 +23,11 @@ pub struct ComponentEntry {
     pub plugin: &'static str,
     /// Rust type name.
     pub type_name: &'static str,
+    /// Tags stages can count entities by (`"bounded-shape"`), see [`crate::Need::Tagged`].
+    pub tags: &'static [&'static str],
     deserialize: DeserializeFn,
     serialize: SerializeFn,
+    count: fn(&World) -> usize,
 }
 
 impl ComponentEntry {
@@ -34,6 +37,12 @@ impl ComponentEntry {
         de: &mut dyn erased_serde::Deserializer<'_>,
     ) -> Result<Insert, erased_serde::Error> {
         (self.deserialize)(de)
+    }
+
+    /// Number of entities with this component (archetype sizes: no borrow).
+    #[must_use]
+    pub fn count(&self, world: &World) -> usize {
+        (self.count)(world)
     }
 
     /// The entity's value of this component as compact RON, if it has one.
@@ -73,12 +82,39 @@ where
     Some(ron::to_string(&*c))
 }
 
+fn count_of<T: Send + Sync + 'static>(world: &World) -> usize {
+    world
+        .archetypes()
+        .filter(|a| a.has::<T>())
+        .map(|a| a.len() as usize)
+        .sum()
+}
+
 impl ComponentRegistry {
+    /// Entities with any component tagged `tag`, and the names of those components present.
+    #[must_use]
+    pub fn count_tagged(&self, world: &World, tag: &str) -> (usize, Vec<&'static str>) {
+        let mut total = 0;
+        let mut names = Vec::new();
+        for e in self.iter().filter(|e| e.tags.contains(&tag)) {
+            let n = e.count(world);
+            if n > 0 {
+                total += n;
+                names.push(e.name);
+            }
+        }
+        (total, names)
+    }
+
     /// Registers `T` under `name`. Registering a name twice replaces the earlier entry only in
     /// debug-free release builds; in debug builds it asserts, since two plugins fighting over a
     /// name is a bug.
-    pub fn register<T>(&mut self, name: &'static str, plugin: &'static str)
-    where
+    pub fn register<T>(
+        &mut self,
+        name: &'static str,
+        plugin: &'static str,
+        tags: &'static [&'static str],
+    ) where
         T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
     {
         debug_assert!(
@@ -94,8 +130,10 @@ impl ComponentRegistry {
                 name,
                 plugin,
                 type_name: std::any::type_name::<T>(),
+                tags,
                 deserialize: deserialize_as::<T>,
                 serialize: serialize_as::<T>,
+                count: count_of::<T>,
             },
         );
     }

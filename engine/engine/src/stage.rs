@@ -29,12 +29,17 @@ pub enum StageFn {
     Tile(TileFn),
 }
 
+/// Tag of shape components whose primitives have bounds (they go into the top-level BVH).
+pub const BOUNDED_SHAPE: &str = "bounded-shape";
+
 /// What the planner can look at: the scene before anything ran.
 pub struct PlanInput<'a> {
     /// The scene.
     pub world: &'a World,
     /// Render settings.
     pub settings: &'a RenderSettings,
+    /// Registered components (for tag counts).
+    pub registry: &'a crate::ComponentRegistry,
 }
 
 /// A precondition of a stage. When one is not met the stage is skipped and the plan says why.
@@ -51,6 +56,15 @@ pub enum Need {
     Resource(&'static str),
     /// At least one of these resources.
     AnyResource(&'static [&'static str]),
+    /// At least `min` entities with components carrying `tag`.
+    Tagged {
+        /// The tag.
+        tag: &'static str,
+        /// Fewest entities for which the stage is worth running.
+        min: usize,
+        /// Why fewer are not worth it (shown when skipped).
+        why: &'static str,
+    },
     /// A condition on settings and scene: `Ok(why it runs)` or `Err(why it is skipped)`.
     Condition {
         /// Short description for `raystage stages`.
@@ -85,6 +99,7 @@ impl Need {
             Need::Entities { component, .. } => format!("entities with {component}"),
             Need::Resource(r) => format!("resource {r}"),
             Need::AnyResource(rs) => format!("one of {}", rs.join(" | ")),
+            Need::Tagged { tag, min, .. } => format!("at least {min} entities tagged {tag}"),
             Need::Condition { what, .. } => (*what).to_string(),
         }
     }

@@ -11,6 +11,7 @@ impl Plugin for DefaultPlugins {
             .add_plugin_mut(&raystage_shapes::PlanePlugin)
             .add_plugin_mut(&raystage_shapes::TrianglePlugin)
             .add_plugin_mut(&raystage_shapes::PolygonPlugin)
+            .add_plugin_mut(&raystage_shapes::MeshPlugin)
             .add_plugin_mut(&raystage_textures::SolidPlugin)
             .add_plugin_mut(&raystage_textures::CheckerPlugin)
             .add_plugin_mut(&raystage_textures::ImagePlugin);

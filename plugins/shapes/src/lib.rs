@@ -6,12 +6,15 @@
 //! | `Plane` | [`PlanePlugin`] | `gather-planes` |
 //! | `Triangle` | [`TrianglePlugin`] | `gather-triangles` |
 //! | `Polygon` | [`PolygonPlugin`] | `gather-polygons` |
+//! | `Mesh` | [`MeshPlugin`] | `gather-meshes` |
 
+pub mod mesh;
 pub mod plane;
 pub mod polygon;
 pub mod sphere;
 pub mod triangle;
 
+pub use mesh::{Mesh, MeshPlugin};
 pub use plane::{Plane, PlanePlugin};
 pub use polygon::{Polygon, PolygonPlugin};
 pub use sphere::{Sphere, SpherePlugin};

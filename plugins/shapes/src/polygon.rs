@@ -14,7 +14,7 @@ use raystage_core::float::{difference_of_products, gamma};
 use raystage_core::validate::check_point;
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -246,7 +246,7 @@ pub struct PolygonPlugin;
 
 impl Plugin for PolygonPlugin {
     fn build(&self, b: &mut EngineBuilder) {
-        b.register_component::<Polygon>("Polygon");
+        b.register_tagged_component::<Polygon>("Polygon", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-polygons", Phase::Extract, gather)
                 .about("copy Polygon components into a flat polygon table")

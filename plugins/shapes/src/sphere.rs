@@ -5,7 +5,9 @@ use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::tables::gather_shapes;
-use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
+use raystage_engine::{
+    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
+};
 use serde::{Deserialize, Serialize};
 
 /// Sphere component. Normals point outward, also seen from inside.
@@ -115,7 +117,7 @@ pub struct SpherePlugin;
 
 impl Plugin for SpherePlugin {
     fn build(&self, b: &mut EngineBuilder) {
-        b.register_component::<Sphere>("Sphere");
+        b.register_tagged_component::<Sphere>("Sphere", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-spheres", Phase::Extract, gather)
                 .about("copy Sphere components into a flat sphere table")

@@ -6,7 +6,7 @@ use raystage_core::float::{difference_of_products, gamma};
 use raystage_core::validate::check_point;
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -265,7 +265,7 @@ pub struct TrianglePlugin;
 
 impl Plugin for TrianglePlugin {
     fn build(&self, b: &mut EngineBuilder) {
-        b.register_component::<Triangle>("Triangle");
+        b.register_tagged_component::<Triangle>("Triangle", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-triangles", Phase::Extract, gather)
                 .about("copy Triangle components into a flat triangle table")

@@ -8,7 +8,7 @@ use raystage_core::{
     Camera, DVec2, DVec3, Light, Name, Occlusion, RenderSettings, SampleMethod, Surface,
 };
 use raystage_legacy::{Item, LegacyObject, LegacyScene, ObjectKind, TextureKind};
-use raystage_shapes::{Plane, Polygon, Sphere, Triangle};
+use raystage_shapes::{Mesh, Plane, Polygon, Sphere, Triangle};
 use raystage_textures::{Checker, Image, Solid};
 
 /// A legacy scene as a world, settings, and notes for the converter.
@@ -110,32 +110,31 @@ pub fn import(scene: &LegacyScene, scene_dir: &Path) -> Imported {
                 }
             }
             Item::Mesh(m) => {
-                let pos = m.world_positions();
-                let mut first = true;
-                for t in &m.mesh.triangles {
-                    let vertices = t.v.map(|k| v3(pos[k as usize]));
-                    let mut b = EntityBuilder::new();
-                    b.add(Triangle {
-                        vertices,
-                        uvs: None,
+                let shown = m.path.strip_prefix(scene_dir).unwrap_or(&m.path);
+                let mut b = EntityBuilder::new();
+                b.add(Name(file_name(&m.path)))
+                    .add(Mesh {
+                        path: shown.to_string_lossy().into_owned(),
+                        // The original negated z on load: a mirror in z.
+                        scale: if m.negate_z {
+                            DVec3::new(1.0, 1.0, -1.0)
+                        } else {
+                            DVec3::ONE
+                        },
+                        rotate: DVec3::ZERO,
+                        translate: DVec3::ZERO,
+                        smooth: false,
                     })
                     .add(Solid { color: DVec3::ONE });
-                    if first {
-                        b.add(Name(file_name(&m.path)));
-                    }
-                    let i = spawn(&mut world, &mut b);
-                    if first {
-                        comments.push((
-                            i,
-                            format!(
-                                "obj: {} ({} triangles): z negated on load, white, no reflection, as the original.",
-                                file_name(&m.path),
-                                m.mesh.triangles.len()
-                            ),
-                        ));
-                        first = false;
-                    }
-                }
+                let i = spawn(&mut world, &mut b);
+                comments.push((
+                    i,
+                    format!(
+                        "obj: {} ({} triangles): z negated on load (scale z = -1), flat, white, no reflection, as the original.",
+                        file_name(&m.path),
+                        m.mesh.triangles.len()
+                    ),
+                ));
             }
         }
     }

@@ -6,6 +6,7 @@
 //! | extract | `extract-camera` | the camera's image-plane frame |
 //! | extract | `extract-lights` | lights in file order |
 //! | accelerate | `link` | materials from surfaces and texture bindings; [`crate::SceneGeometry`] |
+//! | accelerate | `build-bvh` | top-level BVH over bounded primitives (8 or more) |
 //! | generate | `camera-rays` | one ray per sample |
 //! | cast | `cast` | closest hit of each camera ray |
 //! | shade | `shade` | the legacy shading model |
@@ -13,6 +14,7 @@
 //! | output | `quantize` | levels D with Floyd-Steinberg dithering |
 //! | output | `write-image` | PPM, PNG or PFM, atomically |
 
+pub mod bvh;
 pub mod camera;
 pub mod cast;
 pub mod index;
@@ -41,6 +43,7 @@ impl Plugin for CorePlugin {
             .add_stage(camera::extract_stage())
             .add_stage(lights::stage())
             .add_stage(link::stage())
+            .add_stage(bvh::stage())
             .add_stage(camera::rays_stage())
             .add_stage(cast::stage())
             .add_stage(shade::stage())

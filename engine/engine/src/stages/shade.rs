@@ -278,7 +278,8 @@ impl Shader<'_> {
             light.position
         };
         let to_light = target - s.p;
-        let b = s.n.dot(to_light.normalize_or_zero());
+        // Lambert on the shading normal (equal to `n` for every flat legacy shape).
+        let b = s.shading_n.dot(to_light.normalize_or_zero());
         let c = s.n.dot(d);
         if (b < 0.0) == (c < 0.0) {
             return 0.0; // the light is on the other side from the viewer

@@ -1,0 +1,32 @@
+//! `build-bvh`: the top-level BVH over bounded objects (spheres, polygons, mesh instances...).
+
+use crate::stage::BOUNDED_SHAPE;
+use crate::{Need, Phase, SceneGeometry, Stage, StageContext, StageError};
+
+/// Below this many bounded primitives a linear scan beats BVH traversal (measured in
+/// BENCHMARKS.md), so the stage is skipped.
+pub const MIN_PRIMITIVES: usize = 8;
+
+/// The stage.
+#[must_use]
+pub fn stage() -> Stage {
+    Stage::world("build-bvh", Phase::Accelerate, run)
+        .about("top-level SAH BVH over bounded primitives; planes stay outside")
+        .needs(Need::Resource("scene-geometry"))
+        .needs(Need::Tagged {
+            tag: BOUNDED_SHAPE,
+            min: MIN_PRIMITIVES,
+            why: "a linear scan is faster than a BVH",
+        })
+        .writes(&["top-level-bvh"])
+}
+
+fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let geometry = cx
+        .resources
+        .get_mut::<SceneGeometry>()
+        .ok_or_else(|| StageError::new("link did not run"))?;
+    let summary = geometry.build_top_level();
+    cx.resources.insert(summary);
+    Ok(())
+}

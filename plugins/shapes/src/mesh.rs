@@ -1,0 +1,385 @@
+//! Triangle meshes from OBJ files: one object each, with its own BVH (the bottom level of the
+//! two-level structure) in object space, placed by an affine transform.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use raystage_bvh::{BvhStats, TriangleBvh};
+use raystage_core::float::gamma;
+use raystage_core::validate::check_point;
+use raystage_core::{
+    Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, ShapeTable, SurfaceHit, UvKind, Validate,
+};
+use raystage_engine::{
+    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, SceneSource, SceneTables, Stage,
+    StageContext, StageError,
+};
+use serde::{Deserialize, Serialize};
+
+use glam::{DAffine3, DMat3, Vec3};
+
+/// Mesh component: an OBJ file (positions, optional normals and texture coordinates; n-gons
+/// are triangulated as fans) placed by `scale`, then `rotate` (degrees about x, then y, then
+/// z), then `translate`. A negative scale mirrors (the legacy `obj:` command is `scale: (1, 1,
+/// -1)`). The path is relative to the scene file, then the working directory.
+///
+/// ```ron
+/// { "Mesh": (path: "meshes/stanford-bunny.obj", scale: (10, 10, 10), rotate: (90, 0, 0),
+///            translate: (0, 0, -0.3), smooth: true), "Solid": (color: (0.8, 0.8, 0.8)) }
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    /// OBJ file.
+    pub path: String,
+    /// Per-axis scale (non-zero).
+    #[serde(default = "ones")]
+    pub scale: DVec3,
+    /// Rotation in degrees about x, then y, then z.
+    #[serde(default)]
+    pub rotate: DVec3,
+    /// Translation.
+    #[serde(default)]
+    pub translate: DVec3,
+    /// Interpolate vertex normals for shading (the file's, or area-weighted ones computed from
+    /// the faces when it has none); `false` shades every triangle flat.
+    #[serde(default = "yes")]
+    pub smooth: bool,
+}
+
+fn ones() -> DVec3 {
+    DVec3::ONE
+}
+fn yes() -> bool {
+    true
+}
+
+impl Validate for Mesh {
+    fn validate(&self) -> Result<(), String> {
+        if self.path.is_empty() {
+            return Err("mesh path must name an OBJ file".into());
+        }
+        check_point("mesh scale", self.scale)?;
+        if self.scale.cmpeq(DVec3::ZERO).any() {
+            return Err(format!(
+                "mesh scale must be non-zero on every axis, got {}",
+                self.scale
+            ));
+        }
+        check_point("mesh rotate", self.rotate)?;
+        check_point("mesh translate", self.translate)
+    }
+}
+
+impl Mesh {
+    /// Object-to-world transform.
+    #[must_use]
+    pub fn transform(&self) -> DAffine3 {
+        let r = self.rotate * (std::f64::consts::PI / 180.0);
+        let rot =
+            DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x);
+        DAffine3::from_translation(self.translate)
+            * DAffine3::from_mat3(rot * DMat3::from_diagonal(self.scale))
+    }
+}
+
+/// A decoded mesh with its BVH, shared by every instance of the same file.
+pub struct MeshData {
+    /// Source file.
+    pub path: PathBuf,
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    normals: Vec<Vec3>,
+    normal_index: Vec<[u32; 3]>,
+    texcoords: Vec<DVec2>,
+    texcoord_index: Vec<[u32; 3]>,
+    /// The bottom-level BVH, in object space.
+    pub bvh: TriangleBvh,
+    /// Seconds spent building the BVH.
+    pub build_seconds: f64,
+}
+
+impl MeshData {
+    /// Reads and indexes an OBJ file and builds its BVH.
+    pub fn load(path: PathBuf) -> Result<Self, String> {
+        let obj = raystage_legacy::obj::read_obj(&path).map_err(|e| match &e {
+            raystage_legacy::LegacyError::Parse(d) => d
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("\n"),
+            other => other.to_string(),
+        })?;
+        let positions: Vec<Vec3> = obj
+            .positions
+            .iter()
+            .map(|p| DVec3::from_array(*p).as_vec3())
+            .collect();
+        let triangles: Vec<[u32; 3]> = obj.triangles.iter().map(|t| t.v).collect();
+        if triangles.is_empty() {
+            return Err(format!("mesh `{}` has no faces", path.display()));
+        }
+        // Per-vertex attributes are used only when every face has them.
+        let with_normals = !obj.normals.is_empty() && obj.triangles.iter().all(|t| t.vn.is_some());
+        let (normals, normal_index) = if with_normals {
+            (
+                obj.normals
+                    .iter()
+                    .map(|n| DVec3::from_array(*n).as_vec3())
+                    .collect(),
+                obj.triangles.iter().filter_map(|t| t.vn).collect(),
+            )
+        } else {
+            // No normals in the file: area-weighted vertex normals, so `smooth` still works.
+            let mut acc = vec![DVec3::ZERO; positions.len()];
+            for t in &triangles {
+                let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
+                let n = (b - a).cross(c - a);
+                for &i in t {
+                    acc[i as usize] += n;
+                }
+            }
+            (
+                acc.iter()
+                    .map(|n| n.normalize_or_zero().as_vec3())
+                    .collect(),
+                triangles.clone(),
+            )
+        };
+        let with_uvs = !obj.texcoords.is_empty() && obj.triangles.iter().all(|t| t.vt.is_some());
+        let start = std::time::Instant::now();
+        let bvh = TriangleBvh::build(&positions, &triangles)
+            .map_err(|e| format!("cannot build a BVH for `{}`: {e}", path.display()))?;
+        Ok(Self {
+            path,
+            positions,
+            triangles,
+            normals,
+            normal_index,
+            // OBJ's v points up; texture lookups take v down (row 0 at the top).
+            texcoords: if with_uvs {
+                obj.texcoords
+                    .iter()
+                    .map(|t| DVec2::new(t[0], 1.0 - t[1]))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            texcoord_index: if with_uvs {
+                obj.triangles.iter().filter_map(|t| t.vt).collect()
+            } else {
+                Vec::new()
+            },
+            build_seconds: start.elapsed().as_secs_f64(),
+            bvh,
+        })
+    }
+
+    /// Number of triangles.
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    fn vertex(&self, i: u32) -> DVec3 {
+        self.positions[i as usize].as_dvec3()
+    }
+}
+
+/// One placed mesh: the primitive the top-level BVH sees.
+pub struct MeshInstance {
+    data: Arc<MeshData>,
+    to_world: DAffine3,
+    to_local: DAffine3,
+    normal_matrix: DMat3,
+    smooth: bool,
+    bounds: Aabb,
+}
+
+/// f32 rounding: each f32 operation has relative error at most 2^-24.
+fn gamma32(n: u32) -> f64 {
+    let e = f64::from(n) * f64::from(f32::EPSILON) * 0.5;
+    e / (1.0 - e)
+}
+
+fn up32(t: f64) -> f32 {
+    let f = t as f32;
+    if f.is_finite() { f.next_up() } else { f }
+}
+
+impl MeshInstance {
+    /// Places `data` with `to_world` (must be invertible).
+    #[must_use]
+    pub fn new(data: Arc<MeshData>, to_world: DAffine3, smooth: bool) -> Self {
+        let b = data.bvh.bounds();
+        let mut bounds = Aabb::EMPTY;
+        for i in 0..8 {
+            let c = DVec3::new(
+                if i & 1 == 0 { b.min.x } else { b.max.x }.into(),
+                if i & 2 == 0 { b.min.y } else { b.max.y }.into(),
+                if i & 4 == 0 { b.min.z } else { b.max.z }.into(),
+            );
+            bounds = bounds.grow(to_world.transform_point3(c));
+        }
+        Self {
+            to_local: to_world.inverse(),
+            normal_matrix: to_world.matrix3.inverse().transpose(),
+            data,
+            to_world,
+            smooth,
+            bounds,
+        }
+    }
+
+    fn local_ray(&self, ray: &Ray) -> raystage_bvh::Ray {
+        let o = self.to_local.transform_point3(ray.origin);
+        let d = self.to_local.transform_vector3(ray.dir);
+        raystage_bvh::Ray::new(o.as_vec3(), d.as_vec3())
+    }
+}
+
+impl Shape for MeshInstance {
+    #[inline]
+    fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
+        // Affine maps keep the ray parameter: t in object space is t in world space.
+        let h = self.data.bvh.intersect(&self.local_ray(ray), up32(t_max))?;
+        let t = f64::from(h.t);
+        (t < t_max).then_some(ShapeHit {
+            t,
+            param: DVec2::new(h.b1.into(), h.b2.into()),
+            sub: h.prim,
+        })
+    }
+
+    fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        self.data.bvh.occluded(&self.local_ray(ray), t_max as f32)
+    }
+
+    fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        let d = &*self.data;
+        let tri = d.triangles[hit.sub as usize];
+        let (v0, v1, v2) = (d.vertex(tri[0]), d.vertex(tri[1]), d.vertex(tri[2]));
+        let (b1, b2) = (hit.param.x, hit.param.y);
+        let b0 = 1.0 - b1 - b2;
+        let pl = b0 * v0 + b1 * v1 + b2 * v2;
+        // The BVH decided the hit in f32: bound the point by f32 rounding, not f64's.
+        let err_local = gamma32(8) * ((b0 * v0).abs() + (b1 * v1).abs() + (b2 * v2).abs());
+        let m = self.to_world.matrix3;
+        let abs_m = DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+        let p = self.to_world.transform_point3(pl);
+        let p_error = abs_m * err_local * (1.0 + gamma(3))
+            + gamma(3) * (abs_m * pl.abs() + self.to_world.translation.abs());
+        let (w0, w1, w2) = (
+            self.to_world.transform_point3(v0),
+            self.to_world.transform_point3(v1),
+            self.to_world.transform_point3(v2),
+        );
+        let n = (w0 - w1).cross(w0 - w2).normalize_or_zero();
+        let mut shading_n = n;
+        if self.smooth && !d.normals.is_empty() {
+            let ni = d.normal_index[hit.sub as usize];
+            let nl = b0 * d.normals[ni[0] as usize].as_dvec3()
+                + b1 * d.normals[ni[1] as usize].as_dvec3()
+                + b2 * d.normals[ni[2] as usize].as_dvec3();
+            let ns = (self.normal_matrix * nl).normalize_or_zero();
+            if ns != DVec3::ZERO {
+                // Keep the geometric side: shading normals only bend, never flip, the surface.
+                shading_n = if ns.dot(n) < 0.0 { -ns } else { ns };
+            }
+        }
+        let (uv, uv_kind) = if d.texcoords.is_empty() {
+            (DVec2::ZERO, UvKind::None)
+        } else {
+            let ti = d.texcoord_index[hit.sub as usize];
+            let t = |k: usize| d.texcoords[ti[k] as usize];
+            (b0 * t(0) + b1 * t(1) + b2 * t(2), UvKind::Barycentric)
+        };
+        SurfaceHit {
+            p,
+            p_error,
+            n,
+            shading_n,
+            uv,
+            uv_kind,
+        }
+    }
+
+    fn bounds(&self) -> Option<Aabb> {
+        Some(self.bounds)
+    }
+}
+
+/// Per-mesh statistics of the last run (for `--stats` and dumps).
+#[derive(Clone, Debug, Default)]
+pub struct MeshStats {
+    /// `(file, triangles, BVH statistics, build seconds)` per distinct mesh file.
+    pub meshes: Vec<(PathBuf, usize, BvhStats, f64)>,
+}
+
+/// Registers `Mesh` and the `gather-meshes` stage.
+pub struct MeshPlugin;
+
+impl Plugin for MeshPlugin {
+    fn build(&self, b: &mut EngineBuilder) {
+        b.register_tagged_component::<Mesh>("Mesh", &[BOUNDED_SHAPE]);
+        b.add_stage(
+            Stage::world("gather-meshes", Phase::Extract, gather)
+                .about("load each OBJ once, build its BVH (bottom level), place instances")
+                .needs(Need::entities::<Mesh>("Mesh"))
+                .needs(Need::Resource("scene-tables"))
+                .writes(&["shape-table:mesh", "mesh-bvh"]),
+        );
+    }
+}
+
+fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let source = cx
+        .resources
+        .get::<SceneSource>()
+        .cloned()
+        .unwrap_or_default();
+    let tables = cx
+        .resources
+        .get_mut::<SceneTables>()
+        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let mut cache: HashMap<PathBuf, Arc<MeshData>> = HashMap::new();
+    let mut table = ShapeTable::<MeshInstance>::new("mesh");
+    let mut stats = MeshStats::default();
+    for (e, mesh) in tables.entities_with::<Mesh>(cx.world) {
+        let path = source.resolve(&mesh.path).map_err(|tried| {
+            let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
+            StageError::new(format!(
+                "mesh `{}` not found; tried {}",
+                mesh.path,
+                list.join(", then ")
+            ))
+        })?;
+        let key = path.canonicalize().unwrap_or(path.clone());
+        let data = match cache.get(&key) {
+            Some(d) => Arc::clone(d),
+            None => {
+                let d = Arc::new(MeshData::load(path).map_err(StageError::new)?);
+                stats.meshes.push((
+                    d.path.clone(),
+                    d.triangle_count(),
+                    d.bvh.stats(),
+                    d.build_seconds,
+                ));
+                cache.insert(key, Arc::clone(&d));
+                d
+            }
+        };
+        let m = mesh.transform();
+        if !(m.matrix3.determinant().abs() > 0.0) {
+            return Err(StageError::new(format!(
+                "mesh `{}`: the transform is not invertible",
+                mesh.path
+            )));
+        }
+        table.push(MeshInstance::new(data, m, mesh.smooth), tables.object_of(e));
+    }
+    tables.shape_sets.push(Box::new(table));
+    cx.resources.insert(stats);
+    Ok(())
+}
