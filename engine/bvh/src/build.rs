@@ -26,6 +26,16 @@ pub(crate) struct BuildParams {
     pub max_leaf: usize,
     /// SAH cost of one traversal step, relative to one primitive test.
     pub trav_cost: f64,
+    /// Primitives tested together (SIMD leaves): the SAH counts a leaf of `n`
+    /// primitives as `ceil(n / block)` tests. 1 for scalar leaves.
+    pub block: u32,
+}
+
+impl BuildParams {
+    #[inline]
+    fn blocks(&self, n: u32) -> f64 {
+        f64::from(n.div_ceil(self.block))
+    }
 }
 
 /// A node of the binary build tree. Inner: `a` = left child, `b` = right child.
@@ -220,7 +230,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
             right_cost[k] = if cnt == 0 {
                 0.0
             } else {
-                f64::from(acc.half_area()) * f64::from(cnt)
+                f64::from(acc.half_area()) * params.blocks(cnt)
             };
         }
         let mut acc = B4::EMPTY;
@@ -231,7 +241,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
             if cnt == 0 || cnt as usize == n {
                 continue;
             }
-            let cost = f64::from(acc.half_area()) * f64::from(cnt) + right_cost[k + 1];
+            let cost = f64::from(acc.half_area()) * params.blocks(cnt) + right_cost[k + 1];
             if cost < best_cost {
                 best_cost = cost;
                 best = Some(Split {
@@ -252,7 +262,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
     if !split_cost.is_finite() {
         return None;
     }
-    if n <= params.max_leaf && split_cost >= n as f64 {
+    if n <= params.max_leaf && split_cost >= params.blocks(n as u32) {
         return None;
     }
     Some(best)

@@ -1,6 +1,6 @@
 //! Bounding volume hierarchies for raystage.
 //!
-//! - [`TriangleBvh`]: a 4-wide SAH BVH over an indexed f32 triangle mesh with a
+//! - [`TriangleBvh`]: an 8-wide SAH BVH over an indexed f32 triangle mesh with a
 //!   watertight triangle test (robustness.md B.3) and a robust slab test (B.5).
 //! - [`Bvh`]: a binary SAH BVH over boxes, traversed with a closure (top level).
 //! - [`rayfile`]: the `RAYS` / `HITS` files of `raybench.py`.

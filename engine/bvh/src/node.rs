@@ -1,41 +1,45 @@
-//! The triangle BVH's memory layout: 4-wide nodes with SoA child boxes
-//! (128 bytes, two cache lines) and triangles copied into leaf order.
+//! The triangle BVH's memory layout: 8-wide nodes with SoA child boxes
+//! (256 bytes, four cache lines; one AVX2 register per plane) and triangles
+//! copied into leaf order.
 
 use glam::Vec3;
 
 use crate::aabb::Aabb;
 use crate::build::{BinaryTree, BuildParams, build_binary};
 use crate::stats::BvhStats;
-use crate::triangle::{LAST_IN_LEAF, TriRecord, triangle_is_valid};
+use crate::triangle::{BLOCK, LAST_IN_LEAF, Tri4, triangle_is_valid};
 
-/// Set in [`Node4::child`] for a leaf: the low 31 bits index the first
-/// [`TriRecord`]; the leaf runs to the record flagged [`LAST_IN_LEAF`].
+/// Node width (children per node).
+pub(crate) const WIDTH: usize = 8;
+
+/// Set in [`Node8::child`] for a leaf: the low 31 bits index the first
+/// [`Tri4`] block; the leaf runs to the block flagged [`LAST_IN_LEAF`].
 pub(crate) const LEAF_BIT: u32 = 1 << 31;
 
-/// A 4-wide node. `b` holds the children's boxes as
+/// An 8-wide node. `b` holds the children's boxes as
 /// `[min_x, max_x, min_y, max_y, min_z, max_z]`, one lane per child, so a
 /// ray's near plane on axis `a` is `b[2a + sign]` without a branch. Unused lanes
 /// hold the empty box (min = +inf, max = −inf), which no valid ray can hit.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
-pub(crate) struct Node4 {
-    pub b: [[f32; 4]; 6],
-    pub child: [u32; 4],
+pub(crate) struct Node8 {
+    pub b: [[f32; WIDTH]; 6],
+    pub child: [u32; WIDTH],
 }
 
-const EMPTY_NODE: Node4 = Node4 {
+const EMPTY_NODE: Node8 = Node8 {
     b: [
-        [f32::INFINITY; 4],
-        [f32::NEG_INFINITY; 4],
-        [f32::INFINITY; 4],
-        [f32::NEG_INFINITY; 4],
-        [f32::INFINITY; 4],
-        [f32::NEG_INFINITY; 4],
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
     ],
-    child: [LEAF_BIT; 4],
+    child: [LEAF_BIT; WIDTH],
 };
 
-impl Node4 {
+impl Node8 {
     fn set(&mut self, lane: usize, bx: &Aabb, child: u32) {
         self.b[0][lane] = bx.min.x;
         self.b[1][lane] = bx.max.x;
@@ -68,8 +72,10 @@ pub enum BuildError {
 #[derive(Clone, Debug)]
 pub struct TriangleBvh {
     /// Root at 0; empty when no triangle is valid.
-    pub(crate) nodes: Vec<Node4>,
-    pub(crate) tris: Vec<TriRecord>,
+    pub(crate) nodes: Vec<Node8>,
+    pub(crate) tris: Vec<Tri4>,
+    /// Triangles stored (valid input triangles).
+    pub(crate) tri_count: usize,
     pub(crate) bounds: Aabb,
     /// Input triangles dropped by the validity filter.
     pub(crate) skipped: usize,
@@ -77,11 +83,14 @@ pub struct TriangleBvh {
     pub(crate) avx2: bool,
 }
 
+/// SAH cost of a node visit relative to one 4-triangle block test.
+pub(crate) const TRAV_COST: f64 = 1.0;
+
 /// Largest leaf the builder makes (bounded even for a million copies of one triangle).
 pub(crate) const MAX_LEAF: usize = 8;
 
 impl TriangleBvh {
-    /// Builds a BVH4 by binned SAH over `triangles` (indices into `positions`).
+    /// Builds a BVH8 (a binary binned-SAH tree, collapsed) by binned SAH over `triangles` (indices into `positions`).
     ///
     /// Triangles with an out-of-range index, a coordinate that is not finite or
     /// not below 1.844e18 in magnitude, or zero area are skipped (they can never
@@ -116,13 +125,14 @@ impl TriangleBvh {
             prims,
             BuildParams {
                 max_leaf: MAX_LEAF,
-                // 1 measured faster than 2 or 4 (smaller leaves; BENCH_NOTES.md).
-                trav_cost: 1.0,
+                trav_cost: TRAV_COST,
+                block: BLOCK as u32,
             },
         );
         let mut bvh = TriangleBvh {
-            nodes: Vec::with_capacity(tree.nodes.len() / 2 + 1),
-            tris: Vec::with_capacity(tree.order.len()),
+            nodes: Vec::with_capacity(tree.nodes.len() / 6 + 1),
+            tris: Vec::with_capacity(tree.order.len() / 2 + 1),
+            tri_count: tree.order.len(),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             skipped,
             avx2: detect_avx2(),
@@ -146,18 +156,29 @@ impl TriangleBvh {
         let node = &tree.nodes[n as usize];
         let first = self.tris.len() as u32;
         let range = node.a as usize..(node.a + node.b) as usize;
-        for (k, &prim) in tree.order[range].iter().enumerate() {
-            let last = k + 1 == node.b as usize;
-            self.tris.push(TriRecord {
-                p: src(prim),
-                prim: prim | if last { LAST_IN_LEAF } else { 0 },
-            });
+        for chunk in tree.order[range].chunks(BLOCK) {
+            let mut blk = Tri4::EMPTY;
+            for (k, &prim) in chunk.iter().enumerate() {
+                let p = src(prim);
+                for (v, pv) in p.iter().enumerate() {
+                    for (a, &c) in pv.iter().enumerate() {
+                        blk.p[v][a][k] = c;
+                    }
+                }
+                blk.prim[k] = prim;
+            }
+            self.tris.push(blk);
+        }
+        if let Some(last) = self.tris.last_mut() {
+            last.prim[0] |= LAST_IN_LEAF;
         }
         LEAF_BIT | first
     }
 
-    /// Fills `self.nodes[out]` from binary inner node `n`: opens the largest
-    /// inner grandchildren until four children are gathered.
+    /// Fills `self.nodes[out]` from binary inner node `n`: opens the inner
+    /// child with the largest surface area (the one most rays would descend
+    /// into, so the one whose removal saves most SAH cost) until eight
+    /// children are gathered.
     fn collapse(
         &mut self,
         tree: &BinaryTree,
@@ -167,9 +188,11 @@ impl TriangleBvh {
     ) {
         let node = &tree.nodes[n as usize];
         debug_assert!(!node.leaf);
-        let mut kids = [node.a, node.b, 0, 0];
+        let mut kids = [0u32; WIDTH];
+        kids[0] = node.a;
+        kids[1] = node.b;
         let mut k = 2;
-        while k < 4 {
+        while k < WIDTH {
             let mut best = None;
             let mut best_area = -1.0;
             for (i, &c) in kids[..k].iter().enumerate() {
@@ -208,7 +231,7 @@ impl TriangleBvh {
     /// Number of triangles stored (input minus skipped).
     #[must_use]
     pub fn triangle_count(&self) -> usize {
-        self.tris.len()
+        self.tri_count
     }
 
     /// Structure statistics (walks the tree; not for hot paths).

@@ -1,16 +1,16 @@
 //! Structure statistics of a [`TriangleBvh`].
 
-use crate::node::{LEAF_BIT, MAX_LEAF, Node4, TriangleBvh};
-use crate::triangle::{LAST_IN_LEAF, TriRecord};
+use crate::node::{LEAF_BIT, MAX_LEAF, Node8, TriangleBvh, WIDTH};
+use crate::triangle::{PAD_PRIM, Tri4};
 
 /// Statistics of a built [`TriangleBvh`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct BvhStats {
-    /// Interior (4-wide) nodes.
+    /// Interior (8-wide) nodes.
     pub nodes: usize,
     /// Leaves.
     pub leaves: usize,
-    /// Longest root-to-leaf path counted in 4-wide interior nodes (1 = only the root).
+    /// Longest root-to-leaf path counted in 8-wide interior nodes (1 = only the root).
     pub max_depth: usize,
     /// SAH cost relative to the root box: Σ area(node)/area(root) per node visit
     /// (cost 1) plus Σ area(leaf)/area(root) × triangles (cost 1 each).
@@ -34,12 +34,12 @@ pub(crate) fn compute(bvh: &TriangleBvh) -> BvhStats {
         max_depth: 0,
         sah_cost: 0.0,
         leaf_size_histogram: vec![0; MAX_LEAF + 1],
-        triangles: bvh.tris.len(),
+        triangles: bvh.tri_count,
         skipped_triangles: bvh.skipped,
-        bytes_total: bvh.nodes.len() * size_of::<Node4>() + bvh.tris.len() * size_of::<TriRecord>(),
+        bytes_total: bvh.nodes.len() * size_of::<Node8>() + bvh.tris.len() * size_of::<Tri4>(),
         bytes_per_triangle: 0.0,
     };
-    if !bvh.tris.is_empty() {
+    if bvh.tri_count > 0 {
         s.bytes_per_triangle = s.bytes_total as f64 / s.triangles as f64;
     }
     if bvh.nodes.is_empty() {
@@ -51,7 +51,7 @@ pub(crate) fn compute(bvh: &TriangleBvh) -> BvhStats {
         s.sah_cost += area / root_area;
         s.max_depth = s.max_depth.max(depth);
         let node = &bvh.nodes[n as usize];
-        for lane in 0..4 {
+        for lane in 0..WIDTH {
             let bx = node.lane_box(lane);
             if bx.is_empty() {
                 continue;
@@ -59,10 +59,15 @@ pub(crate) fn compute(bvh: &TriangleBvh) -> BvhStats {
             let c = node.child[lane];
             if c & LEAF_BIT != 0 {
                 let first = (c & !LEAF_BIT) as usize;
-                let count = bvh.tris[first..]
+                let blocks = bvh.tris[first..]
                     .iter()
-                    .position(|t| t.prim & LAST_IN_LEAF != 0)
+                    .position(Tri4::is_last)
                     .map_or(0, |p| p + 1);
+                let count = bvh.tris[first..first + blocks]
+                    .iter()
+                    .flat_map(|b| b.prim)
+                    .filter(|&p| p != PAD_PRIM)
+                    .count();
                 s.leaves += 1;
                 if count >= s.leaf_size_histogram.len() {
                     s.leaf_size_histogram.resize(count + 1, 0);

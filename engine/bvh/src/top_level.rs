@@ -45,6 +45,7 @@ impl Bvh {
             BuildParams {
                 max_leaf: 4,
                 trav_cost: 1.0,
+                block: 1,
             },
         );
         let mut bvh = Bvh {

@@ -7,9 +7,9 @@
 use std::mem::MaybeUninit;
 
 use crate::build::MAX_DEPTH;
-use crate::node::{LEAF_BIT, TriangleBvh};
+use crate::node::{LEAF_BIT, Node8, TriangleBvh, WIDTH};
 use crate::ray::{PreparedRay, Ray};
-use crate::triangle::{LAST_IN_LEAF, intersect_wt};
+use crate::triangle::{BLOCK, intersect4};
 
 /// A closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,14 +27,15 @@ pub struct TriHit {
 /// Work done by counted queries, accumulated over calls.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TraversalCounters {
-    /// 4-wide nodes whose four child boxes were tested.
+    /// 8-wide nodes whose child boxes were tested.
     pub nodes_visited: u64,
-    /// Ray/triangle tests.
+    /// Ray/triangle tests (4 per leaf block, padding lanes included).
     pub triangles_tested: u64,
 }
 
-/// Each level pops one entry and pushes at most four, so `3 * depth + 1` entries suffice.
-const STACK_SIZE: usize = 3 * MAX_DEPTH as usize + 8;
+/// Each level pops one entry and pushes at most `WIDTH - 1` net, so
+/// `(WIDTH - 1) * depth + WIDTH` entries suffice.
+const STACK_SIZE: usize = (WIDTH - 1) * MAX_DEPTH as usize + WIDTH + 1;
 
 impl TriangleBvh {
     /// The closest hit with `0 < t <= t_max`, or None. Invalid rays (non-finite
@@ -92,15 +93,17 @@ impl TriangleBvh {
             return unsafe { self.dispatch_avx2::<ANY, COUNT>(&r, t_max, c) };
         }
         match r.kz {
-            0 => self.traverse::<0, ANY, COUNT>(&r, t_max, c),
-            1 => self.traverse::<1, ANY, COUNT>(&r, t_max, c),
-            _ => self.traverse::<2, ANY, COUNT>(&r, t_max, c),
+            0 => self.traverse::<0, ANY, COUNT, false>(&r, t_max, c),
+            1 => self.traverse::<1, ANY, COUNT, false>(&r, t_max, c),
+            _ => self.traverse::<2, ANY, COUNT, false>(&r, t_max, c),
         }
     }
 
-    /// The same traversal compiled for AVX2 (VEX 3-operand forms, fewer moves),
-    /// chosen at run time, so no build flags are needed. Results are bit-identical:
-    /// Rust never contracts a*b+c into an FMA.
+    /// The traversal compiled for AVX2, with the 8-wide box test in AVX2
+    /// intrinsics, chosen at run time, so no build flags are needed. Results are
+    /// bit-identical to the scalar path: the same operations in the same order
+    /// (Rust never contracts a*b+c into an FMA; `maxps`/`minps` are used with
+    /// the operand order that matches the NaN-ignoring scalar max/min).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn dispatch_avx2<const ANY: bool, const COUNT: bool>(
@@ -110,52 +113,100 @@ impl TriangleBvh {
         c: &mut TraversalCounters,
     ) -> Option<TriHit> {
         match r.kz {
-            0 => self.traverse::<0, ANY, COUNT>(r, t_max, c),
-            1 => self.traverse::<1, ANY, COUNT>(r, t_max, c),
-            _ => self.traverse::<2, ANY, COUNT>(r, t_max, c),
+            0 => self.traverse::<0, ANY, COUNT, true>(r, t_max, c),
+            1 => self.traverse::<1, ANY, COUNT, true>(r, t_max, c),
+            _ => self.traverse::<2, ANY, COUNT, true>(r, t_max, c),
         }
     }
 
     #[inline(always)]
-    fn traverse<const KZ: usize, const ANY: bool, const COUNT: bool>(
+    fn traverse<const KZ: usize, const ANY: bool, const COUNT: bool, const AVX: bool>(
         &self,
         r: &PreparedRay,
         t_max: f32,
         counters: &mut TraversalCounters,
     ) -> Option<TriHit> {
         // Uninitialised: only entries below `sp` are ever read, and each was written.
-        // Zeroing 2.3 KB per ray cost ~3% of the run time.
+        // Entry = (entry distance bits << 32) | child; distances are >= +0, so
+        // their bits order like their values.
         let mut stack = [MaybeUninit::<u64>::uninit(); STACK_SIZE];
-        stack[0].write(1 << 32); // root (node 0) at t = +0 (key = bits + 1)
-        let mut sp = 1usize;
+        let mut sp = 0usize;
         let mut closest = t_max;
         let mut best: Option<TriHit> = None;
-        let (nx, ny, nz) = (r.near[0] as usize, r.near[1] as usize, r.near[2] as usize);
-        let (fx, fy, fz) = (r.far[0] as usize, r.far[1] as usize, r.far[2] as usize);
-        let o = r.org;
-        while sp > 0 {
-            sp -= 1;
-            debug_assert!(sp < STACK_SIZE);
-            // SAFETY: entries 0..sp+1 have been written (the root above, and
-            // every push writes the slots it adds to sp).
-            let entry = unsafe { stack[sp].assume_init() };
-            let item = entry as u32;
-            let t_enter = f32::from_bits(((entry >> 32) as u32).wrapping_sub(1));
-            if t_enter > closest {
-                continue;
-            }
-            if item & LEAF_BIT != 0 {
-                let mut i = (item & !LEAF_BIT) as usize;
-                loop {
-                    let tri = &self.tris[i];
-                    if COUNT {
-                        counters.triangles_tested += 1;
+        // Node 0 is always an inner node (a single leaf hangs off its lane 0).
+        let mut cur: u32 = 0;
+        loop {
+            if cur & LEAF_BIT == 0 {
+                let node = &self.nodes[cur as usize];
+                if COUNT {
+                    counters.nodes_visited += 1;
+                }
+                let (mut m, tn) = node_test::<AVX>(node, r, closest);
+                if m != 0 {
+                    let k0 = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if m == 0 {
+                        // One hit: descend without touching the stack.
+                        cur = node.child[k0];
+                        continue;
                     }
-                    if let Some((t, b1, b2)) = intersect_wt::<KZ>(r, &tri.p, closest) {
+                    let e0 = entry(tn[k0], node.child[k0]);
+                    let k1 = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let e1 = entry(tn[k1], node.child[k1]);
+                    if m == 0 {
+                        // Two hits: push the far one, descend into the near one.
+                        let (near, far) = (e0.min(e1), e0.max(e1));
+                        self.prefetch(far as u32);
+                        stack[sp].write(far);
+                        sp += 1;
+                        cur = near as u32;
+                        continue;
+                    }
+                    // Three or more: push all, sort them far-to-near (insertion
+                    // sort on the few new entries), pop the nearest.
+                    let base = sp;
+                    stack[sp].write(e0);
+                    stack[sp + 1].write(e1);
+                    sp += 2;
+                    while m != 0 {
+                        let k = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        stack[sp].write(entry(tn[k], node.child[k]));
+                        sp += 1;
+                    }
+                    for i in base + 1..sp {
+                        // SAFETY: base..sp were written just above.
+                        let x = unsafe { stack[i].assume_init() };
+                        let mut j = i;
+                        // SAFETY: j - 1 >= base, written above.
+                        while j > base && unsafe { stack[j - 1].assume_init() } < x {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j].write(x);
+                    }
+                    for slot in &stack[base..sp - 1] {
+                        // SAFETY: written above.
+                        self.prefetch(unsafe { slot.assume_init() } as u32);
+                    }
+                    sp -= 1;
+                    // SAFETY: written above.
+                    cur = unsafe { stack[sp].assume_init() } as u32;
+                    continue;
+                }
+            } else {
+                let mut i = (cur & !LEAF_BIT) as usize;
+                loop {
+                    let blk = &self.tris[i];
+                    if COUNT {
+                        counters.triangles_tested += BLOCK as u64;
+                    }
+                    if let Some((k, t, b1, b2)) = intersect4::<KZ, AVX>(r, blk, closest) {
                         closest = t;
                         best = Some(TriHit {
                             t,
-                            prim: tri.prim & !LAST_IN_LEAF,
+                            prim: blk.prim(k),
                             b1,
                             b2,
                         });
@@ -163,70 +214,123 @@ impl TriangleBvh {
                             return best;
                         }
                     }
-                    if tri.prim & LAST_IN_LEAF != 0 {
+                    if blk.is_last() {
                         break;
                     }
                     i += 1;
                 }
-                continue;
             }
-            let node = &self.nodes[item as usize];
-            if COUNT {
-                counters.nodes_visited += 1;
-            }
-            // Slab test on four boxes at once (robustness.md B.5): sign-selected
-            // planes, NaN-ignoring max/min, conservative far distance, closed box.
-            let mut tn = [0.0f32; 4];
-            let mut hit = [false; 4];
-            for k in 0..4 {
-                let x0 = (node.b[nx][k] - o.x) * r.inv.x;
-                let y0 = (node.b[ny][k] - o.y) * r.inv.y;
-                let z0 = (node.b[nz][k] - o.z) * r.inv.z;
-                let x1 = (node.b[fx][k] - o.x) * r.inv_far.x;
-                let y1 = (node.b[fy][k] - o.y) * r.inv_far.y;
-                let z1 = (node.b[fz][k] - o.z) * r.inv_far.z;
-                let t0 = max_nan_ignoring(max_nan_ignoring(max_nan_ignoring(0.0, x0), y0), z0);
-                let t1 = min_nan_ignoring(min_nan_ignoring(min_nan_ignoring(closest, x1), y1), z1);
-                tn[k] = t0;
-                hit[k] = t0 <= t1;
-            }
-            // Push hit children far-to-near so the nearest is popped first,
-            // branch-free (random rays made the branchy insertion sort mispredict):
-            // key = entry distance bits + 1 for a hit (t >= +0, so its bits sort
-            // like the value), 0 for a miss; a descending sorting network on
-            // (key << 32 | child) puts the n hits first, nearest last.
-            let mut e = [0u64; 4];
-            let mut n = 0;
-            for k in 0..4 {
-                let key = if hit[k] {
-                    u64::from(tn[k].to_bits()) + 1
-                } else {
-                    0
-                };
-                e[k] = (key << 32) | u64::from(node.child[k]);
-                n += usize::from(hit[k]);
-                if hit[k] {
-                    self.prefetch(node.child[k]);
+            // Pop the next entry still nearer than the closest hit.
+            loop {
+                if sp == 0 {
+                    return best;
+                }
+                sp -= 1;
+                debug_assert!(sp < STACK_SIZE);
+                // SAFETY: entries 0..sp+1 have been written (every push writes
+                // the slots it adds to sp).
+                let e = unsafe { stack[sp].assume_init() };
+                if f32::from_bits((e >> 32) as u32) <= closest {
+                    cur = e as u32;
+                    break;
                 }
             }
-            cswap(&mut e, 0, 1);
-            cswap(&mut e, 2, 3);
-            cswap(&mut e, 0, 2);
-            cswap(&mut e, 1, 3);
-            cswap(&mut e, 1, 2);
-            // Fixed-size copy; slots beyond sp + n are scratch (STACK_SIZE has room).
-            for (slot, e) in stack[sp..sp + 4].iter_mut().zip(e) {
-                slot.write(e);
-            }
-            sp += n;
         }
-        best
     }
 }
 
+/// A stack entry: distance bits above the child reference (see `traverse`).
+#[inline(always)]
+fn entry(t: f32, child: u32) -> u64 {
+    (u64::from(t.to_bits()) << 32) | u64::from(child)
+}
+
+/// Slab test of a ray against the eight child boxes of `node` (robustness.md
+/// B.5): sign-selected planes, NaN-ignoring max/min, conservative far distance,
+/// closed box. Returns the mask of hit lanes and each lane's entry distance.
+#[inline(always)]
+fn node_test<const AVX: bool>(node: &Node8, r: &PreparedRay, closest: f32) -> (u32, [f32; WIDTH]) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: `AVX` is true only in copies reached through `dispatch_avx2`,
+        // which runs only when the CPU reports AVX2.
+        return unsafe { node_test_avx2(node, r, closest) };
+    }
+    let (nx, ny, nz) = (r.near[0] as usize, r.near[1] as usize, r.near[2] as usize);
+    let (fx, fy, fz) = (r.far[0] as usize, r.far[1] as usize, r.far[2] as usize);
+    let o = r.org;
+    let mut tn = [0.0f32; WIDTH];
+    let mut m = 0u32;
+    for (k, tn) in tn.iter_mut().enumerate() {
+        let x0 = (node.b[nx][k] - o.x) * r.inv.x;
+        let y0 = (node.b[ny][k] - o.y) * r.inv.y;
+        let z0 = (node.b[nz][k] - o.z) * r.inv.z;
+        let x1 = (node.b[fx][k] - o.x) * r.inv_far.x;
+        let y1 = (node.b[fy][k] - o.y) * r.inv_far.y;
+        let z1 = (node.b[fz][k] - o.z) * r.inv_far.z;
+        let t0 = max_nan_ignoring(max_nan_ignoring(max_nan_ignoring(0.0, x0), y0), z0);
+        let t1 = min_nan_ignoring(min_nan_ignoring(min_nan_ignoring(closest, x1), y1), z1);
+        *tn = t0;
+        m |= u32::from(t0 <= t1) << k;
+    }
+    (m, tn)
+}
+
+/// [`node_test`] in AVX2: one 256-bit register per plane. `_mm256_max_ps(x, acc)`
+/// returns `acc` when either is NaN, exactly `max_nan_ignoring(acc, x)`; likewise
+/// `_mm256_min_ps(x, acc)` is `min_nan_ignoring(acc, x)`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn node_test_avx2(node: &Node8, r: &PreparedRay, closest: f32) -> (u32, [f32; WIDTH]) {
+    use std::arch::x86_64::{
+        _CMP_LE_OQ, _mm256_cmp_ps, _mm256_load_ps, _mm256_max_ps, _mm256_min_ps,
+        _mm256_movemask_ps, _mm256_mul_ps, _mm256_set1_ps, _mm256_setzero_ps, _mm256_storeu_ps,
+        _mm256_sub_ps,
+    };
+    // SAFETY: each row of `node.b` is 8 f32 at a 32-byte aligned offset of a
+    // 64-byte aligned node, as `_mm256_load_ps` requires; the plane indices
+    // are < 6 by construction (`PreparedRay::new`).
+    let (bx0, by0, bz0, bx1, by1, bz1) = unsafe {
+        let p = node.b.as_ptr();
+        (
+            _mm256_load_ps(p.add(r.near[0] as usize).cast()),
+            _mm256_load_ps(p.add(r.near[1] as usize).cast()),
+            _mm256_load_ps(p.add(r.near[2] as usize).cast()),
+            _mm256_load_ps(p.add(r.far[0] as usize).cast()),
+            _mm256_load_ps(p.add(r.far[1] as usize).cast()),
+            _mm256_load_ps(p.add(r.far[2] as usize).cast()),
+        )
+    };
+    let (ox, oy, oz) = (
+        _mm256_set1_ps(r.org.x),
+        _mm256_set1_ps(r.org.y),
+        _mm256_set1_ps(r.org.z),
+    );
+    let x0 = _mm256_mul_ps(_mm256_sub_ps(bx0, ox), _mm256_set1_ps(r.inv.x));
+    let y0 = _mm256_mul_ps(_mm256_sub_ps(by0, oy), _mm256_set1_ps(r.inv.y));
+    let z0 = _mm256_mul_ps(_mm256_sub_ps(bz0, oz), _mm256_set1_ps(r.inv.z));
+    let x1 = _mm256_mul_ps(_mm256_sub_ps(bx1, ox), _mm256_set1_ps(r.inv_far.x));
+    let y1 = _mm256_mul_ps(_mm256_sub_ps(by1, oy), _mm256_set1_ps(r.inv_far.y));
+    let z1 = _mm256_mul_ps(_mm256_sub_ps(bz1, oz), _mm256_set1_ps(r.inv_far.z));
+    let t0 = _mm256_max_ps(
+        z0,
+        _mm256_max_ps(y0, _mm256_max_ps(x0, _mm256_setzero_ps())),
+    );
+    let t1 = _mm256_min_ps(
+        z1,
+        _mm256_min_ps(y1, _mm256_min_ps(x1, _mm256_set1_ps(closest))),
+    );
+    let m = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
+    let mut tn = [0.0f32; WIDTH];
+    // SAFETY: `tn` holds 8 f32; the store is unaligned-tolerant.
+    unsafe { _mm256_storeu_ps(tn.as_mut_ptr(), t0) };
+    (m, tn)
+}
+
 impl TriangleBvh {
-    /// Starts loading a child that will be visited (memory-level parallelism:
-    /// for incoherent rays most node loads miss the L2 cache).
+    /// Starts loading a child that will be visited later (memory-level
+    /// parallelism: for incoherent rays most node loads miss the L2 cache).
     #[inline(always)]
     fn prefetch(&self, child: u32) {
         #[cfg(target_arch = "x86_64")]
@@ -244,17 +348,11 @@ impl TriangleBvh {
             unsafe {
                 _mm_prefetch::<_MM_HINT_T0>(p);
                 _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(192));
             }
         }
     }
-}
-
-/// Orders `e[i] >= e[j]` (compiles to conditional moves).
-#[inline(always)]
-fn cswap(e: &mut [u64; 4], i: usize, j: usize) {
-    let (a, b) = (e[i], e[j]);
-    e[i] = a.max(b);
-    e[j] = a.min(b);
 }
 
 /// `max` that keeps `acc` when `x` is NaN (`0 * inf` on a slab plane).
