@@ -5,5 +5,6 @@ mod determinism;
 mod golden;
 mod legacy;
 mod plan;
+mod robustness;
 mod ron_errors;
 mod shading;

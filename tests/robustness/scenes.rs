@@ -1,0 +1,203 @@
+//! The scenes in `scenes/extreme/`: each renders at its own (small) size without a NaN or
+//! infinite pixel and without a dropped sample; the two scale versions match.
+
+use hecs::World;
+use raystage_core::DVec3;
+use raystage_engine::{Counters, Film};
+use raystage_shapes::Triangle;
+
+use super::*;
+
+fn extreme(name: &str) -> std::path::PathBuf {
+    crate::common::scene(&format!("extreme/{name}.ron"))
+}
+
+fn render_file(name: &str) -> (Film, Counters) {
+    let mut e = crate::common::engine_with(&extreme(name));
+    e.settings_mut().output = None;
+    let report = e.run().expect("render");
+    (
+        e.resources().get::<Film>().expect("film").clone(),
+        report.counters,
+    )
+}
+
+fn check_scene(name: &str) -> (Film, Counters) {
+    let (film, c) = render_file(name);
+    assert_finite(&film, name);
+    assert_eq!(c.nonfinite_dropped, 0, "{name}: samples dropped: {c:?}");
+    (film, c)
+}
+
+#[test]
+fn scene_camera_inside_sphere() {
+    let (film, _) = check_scene("camera-inside-sphere");
+    // Everything seen is the room or the ball: no sky pixel (sky has blue = 1 exactly).
+    assert!(
+        film.pixels.iter().all(|p| p.z != 1.0 || p.x != p.y),
+        "sky visible from inside"
+    );
+}
+
+#[test]
+fn scene_facing_mirrors_full_recursion() {
+    let (_, c) = check_scene("facing-mirrors");
+    assert!(c.reflection_rays <= 1000 * c.camera_rays);
+}
+
+#[test]
+fn scene_huge_ground_sphere_has_a_contact_shadow() {
+    // For every pixel that sees the ground, the shadow is predicted analytically (does the
+    // segment from the ground point to the light pass through the ball?). Thresholds: pixels
+    // clearly in shadow (segment within 0.95 r of the ball's centre) are at most the ambient
+    // level (<= 0.05), pixels clearly lit (beyond 1.05 r) are brighter than 0.1; and some
+    // shadowed pixels lie within 1.5 of the contact point (the contact shadow is there).
+    let (film, _) = check_scene("huge-ground-sphere");
+    let e = crate::common::engine_with(&extreme("huge-ground-sphere"));
+    let cam = *e
+        .world()
+        .query::<&raystage_core::Camera>()
+        .iter()
+        .next()
+        .unwrap()
+        .1;
+    let light = e
+        .world()
+        .query::<&raystage_core::Light>()
+        .iter()
+        .next()
+        .unwrap()
+        .1
+        .position;
+    let ball = DVec3::new(0.0, 0.0, 1.0);
+    let b = cam.try_basis(film.width, film.height).unwrap();
+    let (mut shadow_near_contact, mut bad) = (0, Vec::new());
+    for y in 0..film.height {
+        for x in 0..film.width {
+            // The 2x2 samples sit at (x + i/2, y + j/2): predict each, and judge only pixels
+            // whose four samples agree and do not look at the ball.
+            let mut preds = Vec::new();
+            for (i, j) in [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] {
+                let r = b.ray(f64::from(x) + i, f64::from(y) + j);
+                let to_ball = ball - r.origin;
+                let u = r.dir.normalize();
+                if r.dir.z >= 0.0 || (to_ball - u * to_ball.dot(u)).length() < 1.1 {
+                    preds.push(None);
+                    continue;
+                }
+                let p = r.at(-r.origin.z / r.dir.z);
+                let seg = light - p;
+                let s = ((ball - p).dot(seg) / seg.length_squared()).clamp(0.0, 1.0);
+                preds.push(Some(((p + seg * s - ball).length(), p.length())));
+            }
+            if preds.iter().any(Option::is_none) {
+                continue;
+            }
+            let preds: Vec<(f64, f64)> = preds.into_iter().flatten().collect();
+            let dist = if preds.iter().all(|p| p.0 < 0.95) {
+                0.0
+            } else if preds.iter().all(|p| p.0 > 1.05) {
+                2.0
+            } else {
+                continue;
+            };
+            let p_len = preds[0].1;
+            let v = film.get(x, y).max_element();
+            if dist < 0.95 {
+                if v > 0.05 + 1e-9 {
+                    bad.push((x, y, v, "should be shadowed"));
+                }
+                if p_len < 1.5 {
+                    shadow_near_contact += 1;
+                }
+            } else if dist > 1.05 && v <= 0.1 {
+                bad.push((x, y, v, "should be lit"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{} pixels wrong: {bad:?}", bad.len());
+    assert!(shadow_near_contact > 0, "no contact shadow visible");
+}
+
+#[test]
+fn scene_tiny_far_light() {
+    let (film, _) = check_scene("tiny-far-light");
+    assert!(
+        film.pixels.iter().any(|p| p.x > 0.3),
+        "the far light lights nothing"
+    );
+}
+
+#[test]
+fn scene_glass_index_1_and_100() {
+    check_scene("glass-index-1");
+    check_scene("glass-index-100");
+}
+
+#[test]
+fn scene_grazing_views_of_a_huge_polygon() {
+    let (film, _) = check_scene("grazing-huge-polygon");
+    // The bottom row looks at the polygon ground, not through it at the sky.
+    let h = film.height - 1;
+    for x in 0..film.width {
+        let p = film.get(x, h);
+        assert!(
+            !(p.z == 1.0 && p.x == p.y && p.x < 1.0),
+            "sky through the ground at x = {x}"
+        );
+    }
+}
+
+#[test]
+fn scene_scale_1e_minus_3_and_1e5_look_the_same() {
+    // The same scene at scale 1e-3 and 1e5 (every length scaled; the legacy model has no
+    // distance falloff and the sky depends only on directions). Thresholds: per pixel,
+    // |difference| < 1e-6 for at least 99.5% of pixels (rounding flips only samples within
+    // ~1e-12 of a silhouette), and the mean absolute difference below 1e-3.
+    let (a, _) = check_scene("scale-1e-3");
+    let (b, _) = check_scene("scale-1e5");
+    let diffs: Vec<f64> = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(x, y)| (*x - *y).abs().max_element())
+        .collect();
+    let close = diffs.iter().filter(|d| **d < 1e-6).count();
+    let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
+    let frac = close as f64 / diffs.len() as f64;
+    eprintln!(
+        "scale: {close}/{} pixels within 1e-6, mean |diff| {mean:e}",
+        diffs.len()
+    );
+    assert!(frac >= 0.995, "only {close}/{} pixels match", diffs.len());
+    assert!(mean < 1e-3, "mean difference {mean:e}");
+}
+
+#[test]
+fn scene_hundred_thousand_copies_of_one_triangle() {
+    // 10^5 entities with the same Triangle component (no mesh component exists, and 10^6
+    // entities take ~20 s to build and scan linearly: 10^5 keeps the suite fast). Rendered at
+    // 6x4 with a light (shadow rays scan all copies too): finite, and the triangle is lit.
+    let mut w = World::new();
+    w.spawn((raystage_core::Camera {
+        origin: DVec3::new(0.3, 0.3, 3.0),
+        direction: DVec3::new(0.0, 1e-9, -1.0),
+        zoom: 2.0,
+    },));
+    w.spawn((raystage_core::Light {
+        position: DVec3::new(0.0, 0.0, 10.0),
+        radius: 0.0,
+        color: DVec3::ONE,
+        intensity: 1.0,
+    },));
+    for _ in 0..100_000 {
+        w.spawn((Triangle {
+            vertices: [DVec3::ZERO, DVec3::X, DVec3::Y],
+            uvs: None,
+        },));
+    }
+    let (film, c) = render(w, small(6, 4));
+    assert_finite(&film, "copies");
+    assert_eq!(c.nonfinite_dropped, 0);
+    assert!(film.pixels.iter().any(|p| p.x > 0.5), "triangle not lit");
+}
