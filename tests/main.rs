@@ -2,6 +2,7 @@
 
 mod common;
 mod determinism;
+mod features;
 mod golden;
 mod legacy;
 mod plan;

@@ -32,6 +32,9 @@ pub enum StageFn {
 /// Tag of shape components whose primitives have bounds (they go into the top-level BVH).
 pub const BOUNDED_SHAPE: &str = "bounded-shape";
 
+/// Tag of texture components evaluated per hit (not folded into a constant colour).
+pub const TEXTURE_LOOKUP: &str = "texture-lookup";
+
 /// What the planner can look at: the scene before anything ran.
 pub struct PlanInput<'a> {
     /// The scene.

@@ -3,7 +3,7 @@
 use raystage_core::validate::{check_color, check_positive};
 use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
 use raystage_engine::tables::TextureBinding;
-use raystage_engine::{
+use raystage_engine::{TEXTURE_LOOKUP, 
     EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
 };
 use serde::{Deserialize, Serialize};
@@ -84,7 +84,7 @@ pub struct CheckerPlugin;
 
 impl Plugin for CheckerPlugin {
     fn build(&self, b: &mut EngineBuilder) {
-        b.register_component::<Checker>("Checker");
+        b.register_tagged_component::<Checker>("Checker", &[TEXTURE_LOOKUP]);
         b.add_stage(
             Stage::world("gather-checker", Phase::Extract, gather)
                 .about("bind Checker textures to their objects")

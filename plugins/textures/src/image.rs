@@ -13,7 +13,7 @@ use std::sync::Arc;
 use raystage_core::validate::check_positive;
 use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
 use raystage_engine::tables::TextureBinding;
-use raystage_engine::{
+use raystage_engine::{TEXTURE_LOOKUP, 
     EngineBuilder, Need, Phase, Plugin, SceneSource, SceneTables, Stage, StageContext, StageError,
 };
 use serde::{Deserialize, Serialize};
@@ -350,7 +350,7 @@ pub struct ImagePlugin;
 
 impl Plugin for ImagePlugin {
     fn build(&self, b: &mut EngineBuilder) {
-        b.register_component::<Image>("Image");
+        b.register_tagged_component::<Image>("Image", &[TEXTURE_LOOKUP]);
         b.add_stage(
             Stage::world("gather-images", Phase::Extract, gather)
                 .about("decode Image files (each once) and bind them to their objects")
