@@ -7,11 +7,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let (mut pos, mut threads, mut repeat, mut hits_out, mut count) =
         (Vec::new(), 1usize, 5usize, None, false);
+    let mut cpu = false;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--threads" => threads = args.next().ok_or("--threads N")?.parse()?,
             "--repeat" => repeat = args.next().ok_or("--repeat R")?.parse()?,
             "--count" => count = true,
+            "--cpu" => cpu = true,
             "--hits" => hits_out = Some(args.next().ok_or("--hits OUT.bin")?),
             _ => pos.push(a),
         }
@@ -61,8 +63,41 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             c.triangles_tested as f64 / n
         );
     }
+    if cpu {
+        // CPU time of the casting runs (all threads of the process, from
+        // /proc/self/task/*/schedstat): less sensitive than wall time to other
+        // processes taking the CPU away, not to their cache and memory traffic.
+        use raystage_bvh::TriangleBvh;
+        let bvh = TriangleBvh::build(&v, &f)?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
+        let mut runs = Vec::new();
+        for _ in 0..repeat.max(1) {
+            let c0 = cpu_ns();
+            pool.install(|| bench::cast_rays(&bvh, &rays));
+            runs.push((cpu_ns() - c0) as f64 * 1e-9);
+        }
+        let s: Vec<String> = runs.iter().map(|t| format!("{t:.4}")).collect();
+        runs.sort_by(f64::total_cmp);
+        println!(
+            "ours: cpu {:.2} Mrays/CPU-s (median; cpu runs {} s)",
+            rays.len() as f64 / runs[runs.len() / 2] / 1e6,
+            s.join(" ")
+        );
+    }
     if let Some(p) = hits_out {
         rayfile::write_hits(&p, &r.hits)?;
     }
     Ok(())
+}
+
+/// Sum of the run times of all threads of this process, nanoseconds.
+fn cpu_ns() -> u64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return 0;
+    };
+    dir.filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum()
 }

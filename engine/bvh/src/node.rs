@@ -124,8 +124,14 @@ impl TriangleBvh {
             &boxes,
             prims,
             BuildParams {
-                max_leaf: MAX_LEAF,
-                trav_cost: TRAV_COST,
+                max_leaf: std::env::var("XLEAF")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(MAX_LEAF),
+                trav_cost: std::env::var("XTRAV")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(TRAV_COST),
                 block: BLOCK as u32,
             },
         );

@@ -202,7 +202,7 @@ impl TriangleBvh {
                     if COUNT {
                         counters.triangles_tested += BLOCK as u64;
                     }
-                    if let Some((k, t, b1, b2)) = intersect4::<KZ, AVX>(r, blk, closest) {
+                    if let Some((k, t, b1, b2)) = intersect4::<KZ, true>(r, blk, closest) {
                         closest = t;
                         best = Some(TriHit {
                             t,

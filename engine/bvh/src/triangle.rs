@@ -60,18 +60,17 @@ impl Tri4 {
 /// The watertight test on the four lanes of a block against the same
 /// `t_max`: the lane with the smallest `t` (the lowest such lane on a tie) as
 /// `(lane, t, b1, b2)`. Per lane, the result is bit-identical to
-/// [`intersect_wt`].
+/// [`intersect_wt`]. `SIMD` selects the SSE2 form on x86-64 (false: one
+/// lane at a time, kept for tests and other targets).
 #[inline(always)]
-pub(crate) fn intersect4<const KZ: usize, const AVX: bool>(
+pub(crate) fn intersect4<const KZ: usize, const SIMD: bool>(
     r: &PreparedRay,
     blk: &Tri4,
     t_max: f32,
 ) -> Option<(usize, f32, f32, f32)> {
     #[cfg(target_arch = "x86_64")]
-    if AVX {
-        // SAFETY: `AVX` is true only in code reached through `dispatch_avx2`,
-        // which runs only when the CPU reports AVX2.
-        return unsafe { intersect4_avx2::<KZ>(r, blk, t_max) };
+    if SIMD {
+        return intersect4_sse::<KZ>(r, blk, t_max);
     }
     let mut best: Option<(usize, f32, f32, f32)> = None;
     for k in 0..BLOCK {
@@ -84,148 +83,150 @@ pub(crate) fn intersect4<const KZ: usize, const AVX: bool>(
     best
 }
 
-/// [`intersect4`] with SSE/AVX2 intrinsics: the f32 steps four lanes wide, the
-/// edge functions' exact products and single-rounded differences in f64 four
-/// lanes wide, the same operations in the same order as [`intersect_wt`].
+/// [`intersect4`] with SSE2 intrinsics (baseline on x86-64, so this inlines into
+/// every traversal copy; in the AVX2 copy it is VEX-encoded): the f32 steps four
+/// lanes wide, the edge functions' exact products and single-rounded
+/// differences in f64 two lanes at a time, the same operations in the same
+/// order as [`intersect_wt`].
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
+#[inline(always)]
 #[allow(clippy::similar_names, reason = "the names follow intersect_wt")]
-fn intersect4_avx2<const KZ: usize>(
+fn intersect4_sse<const KZ: usize>(
     r: &PreparedRay,
     blk: &Tri4,
     t_max: f32,
 ) -> Option<(usize, f32, f32, f32)> {
     use std::arch::x86_64::{
-        __m128, _mm_add_ps, _mm_and_ps, _mm_andnot_ps, _mm_blendv_ps, _mm_cmpeq_ps, _mm_cmpge_ps,
-        _mm_cmpgt_ps, _mm_cmple_ps, _mm_cmplt_ps, _mm_cmpneq_ps, _mm_div_ps, _mm_load_ps,
-        _mm_max_ps, _mm_movemask_ps, _mm_mul_ps, _mm_or_ps, _mm_set1_ps, _mm_setzero_ps,
-        _mm_storeu_ps, _mm_sub_ps, _mm256_cvtpd_ps, _mm256_cvtps_pd, _mm256_mul_pd, _mm256_sub_pd,
+        __m128, __m128d, _mm_add_ps, _mm_and_ps, _mm_andnot_ps, _mm_cmpeq_ps, _mm_cmpge_ps,
+        _mm_cmpgt_ps, _mm_cmple_ps, _mm_cmplt_ps, _mm_cmpneq_ps, _mm_cvtpd_ps, _mm_cvtps_pd,
+        _mm_div_ps, _mm_load_ps, _mm_max_ps, _mm_movehl_ps, _mm_movelh_ps, _mm_movemask_ps,
+        _mm_mul_pd, _mm_mul_ps, _mm_or_ps, _mm_set1_ps, _mm_setzero_ps, _mm_storeu_ps, _mm_sub_pd,
+        _mm_sub_ps,
     };
-    let kx = (KZ + 1) % 3;
-    let ky = (kx + 1) % 3;
-    // SAFETY: every row of `blk.p` is 4 f32 at a 16-byte aligned offset of a
-    // 32-byte aligned block, as `_mm_load_ps` requires.
-    let ld = |v: usize, a: usize| -> __m128 { unsafe { _mm_load_ps(blk.p[v][a].as_ptr()) } };
-    let o = [r.org.x, r.org.y, r.org.z];
-    let (ox, oy, oz) = (_mm_set1_ps(o[kx]), _mm_set1_ps(o[ky]), _mm_set1_ps(o[KZ]));
-    let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
-    let az = _mm_sub_ps(ld(0, KZ), oz);
-    let bz = _mm_sub_ps(ld(1, KZ), oz);
-    let cz = _mm_sub_ps(ld(2, KZ), oz);
-    let ax = _mm_add_ps(_mm_sub_ps(ld(0, kx), ox), _mm_mul_ps(sx, az));
-    let ay = _mm_add_ps(_mm_sub_ps(ld(0, ky), oy), _mm_mul_ps(sy, az));
-    let bx = _mm_add_ps(_mm_sub_ps(ld(1, kx), ox), _mm_mul_ps(sx, bz));
-    let by = _mm_add_ps(_mm_sub_ps(ld(1, ky), oy), _mm_mul_ps(sy, bz));
-    let cx = _mm_add_ps(_mm_sub_ps(ld(2, kx), ox), _mm_mul_ps(sx, cz));
-    let cy = _mm_add_ps(_mm_sub_ps(ld(2, ky), oy), _mm_mul_ps(sy, cz));
-    let (axd, ayd, bxd, byd, cxd, cyd) = (
-        _mm256_cvtps_pd(ax),
-        _mm256_cvtps_pd(ay),
-        _mm256_cvtps_pd(bx),
-        _mm256_cvtps_pd(by),
-        _mm256_cvtps_pd(cx),
-        _mm256_cvtps_pd(cy),
-    );
-    let e0 = _mm256_cvtpd_ps(_mm256_sub_pd(
-        _mm256_mul_pd(bxd, cyd),
-        _mm256_mul_pd(byd, cxd),
-    ));
-    let e1 = _mm256_cvtpd_ps(_mm256_sub_pd(
-        _mm256_mul_pd(cxd, ayd),
-        _mm256_mul_pd(cyd, axd),
-    ));
-    let e2 = _mm256_cvtpd_ps(_mm256_sub_pd(
-        _mm256_mul_pd(axd, byd),
-        _mm256_mul_pd(ayd, bxd),
-    ));
-    let zero = _mm_setzero_ps();
-    let all_pos = _mm_and_ps(
-        _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
-        _mm_cmpge_ps(e2, zero),
-    );
-    let all_neg = _mm_and_ps(
-        _mm_and_ps(_mm_cmple_ps(e0, zero), _mm_cmple_ps(e1, zero)),
-        _mm_cmple_ps(e2, zero),
-    );
-    let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
-    // `cmpneq` is true for NaN, like Rust's `!=`.
-    let mut ok = _mm_and_ps(_mm_or_ps(all_pos, all_neg), _mm_cmpneq_ps(det, zero));
-    if _mm_movemask_ps(ok) == 0 {
-        return None;
-    }
-    let azs = _mm_mul_ps(az, sz);
-    let bzs = _mm_mul_ps(bz, sz);
-    let czs = _mm_mul_ps(cz, sz);
-    let ts = _mm_add_ps(
-        _mm_add_ps(_mm_mul_ps(e0, azs), _mm_mul_ps(e1, bzs)),
-        _mm_mul_ps(e2, czs),
-    );
-    let tmd = _mm_mul_ps(_mm_set1_ps(t_max), det);
-    let r_pos = _mm_and_ps(_mm_cmpgt_ps(ts, zero), _mm_cmple_ps(ts, tmd));
-    let r_neg = _mm_and_ps(_mm_cmplt_ps(ts, zero), _mm_cmpge_ps(ts, tmd));
-    ok = _mm_and_ps(ok, _mm_blendv_ps(r_neg, r_pos, _mm_cmpgt_ps(det, zero)));
-    if _mm_movemask_ps(ok) == 0 {
-        return None;
-    }
-    let inv_det = _mm_div_ps(_mm_set1_ps(1.0), det);
-    let t = _mm_mul_ps(ts, inv_det);
-    let sign = _mm_set1_ps(-0.0);
-    let abs = |x: __m128| _mm_andnot_ps(sign, x);
-    // Operand order of max as in f32::max on non-NaN values (all finite here).
-    let max_z = _mm_max_ps(_mm_max_ps(abs(azs), abs(bzs)), abs(czs));
-    let max_x = _mm_max_ps(_mm_max_ps(abs(ax), abs(bx)), abs(cx));
-    let max_y = _mm_max_ps(_mm_max_ps(abs(ay), abs(by)), abs(cy));
-    let max_e = _mm_max_ps(_mm_max_ps(abs(e0), abs(e1)), abs(e2));
-    let g = |n: i32| _mm_set1_ps(gamma(n));
-    let dz = _mm_mul_ps(g(3), max_z);
-    let dx = _mm_mul_ps(g(5), _mm_add_ps(max_x, max_z));
-    let dy = _mm_mul_ps(g(5), _mm_add_ps(max_y, max_z));
-    let de = _mm_mul_ps(
-        _mm_set1_ps(2.0),
-        _mm_add_ps(
-            _mm_add_ps(
-                _mm_mul_ps(_mm_mul_ps(g(2), max_x), max_y),
-                _mm_mul_ps(dy, max_x),
-            ),
-            _mm_mul_ps(dx, max_y),
-        ),
-    );
-    let dt = _mm_mul_ps(
-        _mm_mul_ps(
-            _mm_set1_ps(3.0),
+    // SAFETY: SSE and SSE2 are part of the x86-64 baseline, so every intrinsic
+    // below is available; the loads and stores are in bounds and aligned as
+    // noted at each.
+    unsafe {
+        let kx = (KZ + 1) % 3;
+        let ky = (kx + 1) % 3;
+        // Every row of `blk.p` is 4 f32 at a 16-byte aligned offset of a 32-byte
+        // aligned block, as `_mm_load_ps` requires.
+        let ld = |v: usize, a: usize| -> __m128 { _mm_load_ps(blk.p[v][a].as_ptr()) };
+        let o = [r.org.x, r.org.y, r.org.z];
+        let (ox, oy, oz) = (_mm_set1_ps(o[kx]), _mm_set1_ps(o[ky]), _mm_set1_ps(o[KZ]));
+        let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
+        let az = _mm_sub_ps(ld(0, KZ), oz);
+        let bz = _mm_sub_ps(ld(1, KZ), oz);
+        let cz = _mm_sub_ps(ld(2, KZ), oz);
+        let ax = _mm_add_ps(_mm_sub_ps(ld(0, kx), ox), _mm_mul_ps(sx, az));
+        let ay = _mm_add_ps(_mm_sub_ps(ld(0, ky), oy), _mm_mul_ps(sy, az));
+        let bx = _mm_add_ps(_mm_sub_ps(ld(1, kx), ox), _mm_mul_ps(sx, bz));
+        let by = _mm_add_ps(_mm_sub_ps(ld(1, ky), oy), _mm_mul_ps(sy, bz));
+        let cx = _mm_add_ps(_mm_sub_ps(ld(2, kx), ox), _mm_mul_ps(sx, cz));
+        let cy = _mm_add_ps(_mm_sub_ps(ld(2, ky), oy), _mm_mul_ps(sy, cz));
+        // Edge function `p*q - u*v` per lane: exact f64 products, one rounding.
+        let lo = |x: __m128| _mm_cvtps_pd(x);
+        let hi = |x: __m128| _mm_cvtps_pd(_mm_movehl_ps(x, x));
+        let edge = |p: __m128, q: __m128, u: __m128, v: __m128| -> __m128 {
+            let f = |p: __m128d, q: __m128d, u: __m128d, v: __m128d| {
+                _mm_cvtpd_ps(_mm_sub_pd(_mm_mul_pd(p, q), _mm_mul_pd(u, v)))
+            };
+            let l = f(lo(p), lo(q), lo(u), lo(v));
+            let h = f(hi(p), hi(q), hi(u), hi(v));
+            _mm_movelh_ps(l, h)
+        };
+        let e0 = edge(bx, cy, by, cx);
+        let e1 = edge(cx, ay, cy, ax);
+        let e2 = edge(ax, by, ay, bx);
+        let zero = _mm_setzero_ps();
+        let all_pos = _mm_and_ps(
+            _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
+            _mm_cmpge_ps(e2, zero),
+        );
+        let all_neg = _mm_and_ps(
+            _mm_and_ps(_mm_cmple_ps(e0, zero), _mm_cmple_ps(e1, zero)),
+            _mm_cmple_ps(e2, zero),
+        );
+        let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
+        // `cmpneq` is true for NaN, like Rust's `!=`.
+        let mut ok = _mm_and_ps(_mm_or_ps(all_pos, all_neg), _mm_cmpneq_ps(det, zero));
+        if _mm_movemask_ps(ok) == 0 {
+            return None;
+        }
+        let azs = _mm_mul_ps(az, sz);
+        let bzs = _mm_mul_ps(bz, sz);
+        let czs = _mm_mul_ps(cz, sz);
+        let ts = _mm_add_ps(
+            _mm_add_ps(_mm_mul_ps(e0, azs), _mm_mul_ps(e1, bzs)),
+            _mm_mul_ps(e2, czs),
+        );
+        let tmd = _mm_mul_ps(_mm_set1_ps(t_max), det);
+        let r_pos = _mm_and_ps(_mm_cmpgt_ps(ts, zero), _mm_cmple_ps(ts, tmd));
+        let r_neg = _mm_and_ps(_mm_cmplt_ps(ts, zero), _mm_cmpge_ps(ts, tmd));
+        let dpos = _mm_cmpgt_ps(det, zero);
+        ok = _mm_and_ps(
+            ok,
+            _mm_or_ps(_mm_and_ps(dpos, r_pos), _mm_andnot_ps(dpos, r_neg)),
+        );
+        if _mm_movemask_ps(ok) == 0 {
+            return None;
+        }
+        let inv_det = _mm_div_ps(_mm_set1_ps(1.0), det);
+        let t = _mm_mul_ps(ts, inv_det);
+        let sign = _mm_set1_ps(-0.0);
+        let abs = |x: __m128| _mm_andnot_ps(sign, x);
+        // Operand order of max as in f32::max on non-NaN values (all finite here).
+        let max_z = _mm_max_ps(_mm_max_ps(abs(azs), abs(bzs)), abs(czs));
+        let max_x = _mm_max_ps(_mm_max_ps(abs(ax), abs(bx)), abs(cx));
+        let max_y = _mm_max_ps(_mm_max_ps(abs(ay), abs(by)), abs(cy));
+        let max_e = _mm_max_ps(_mm_max_ps(abs(e0), abs(e1)), abs(e2));
+        let g = |n: i32| _mm_set1_ps(gamma(n));
+        let dz = _mm_mul_ps(g(3), max_z);
+        let dx = _mm_mul_ps(g(5), _mm_add_ps(max_x, max_z));
+        let dy = _mm_mul_ps(g(5), _mm_add_ps(max_y, max_z));
+        let de = _mm_mul_ps(
+            _mm_set1_ps(2.0),
             _mm_add_ps(
                 _mm_add_ps(
-                    _mm_mul_ps(_mm_mul_ps(g(3), max_e), max_z),
-                    _mm_mul_ps(de, max_z),
+                    _mm_mul_ps(_mm_mul_ps(g(2), max_x), max_y),
+                    _mm_mul_ps(dy, max_x),
                 ),
-                _mm_mul_ps(dz, max_e),
+                _mm_mul_ps(dx, max_y),
             ),
-        ),
-        abs(inv_det),
-    );
-    ok = _mm_and_ps(ok, _mm_cmpgt_ps(t, dt));
-    let m = _mm_movemask_ps(ok) as u32;
-    if m == 0 {
-        return None;
-    }
-    // Smallest t among the accepted lanes (lowest lane on a tie).
-    let inf = _mm_set1_ps(f32::INFINITY);
-    let tm = _mm_blendv_ps(inf, t, ok);
-    let mut tv = [0.0f32; BLOCK];
-    // SAFETY: `tv` holds 4 f32; the store tolerates any alignment.
-    unsafe { _mm_storeu_ps(tv.as_mut_ptr(), tm) };
-    let tmin = tv[0].min(tv[1]).min(tv[2].min(tv[3]));
-    let k =
-        (_mm_movemask_ps(_mm_cmpeq_ps(tm, _mm_set1_ps(tmin))) as u32 & m).trailing_zeros() as usize;
-    let (mut e1v, mut e2v, mut idv) = ([0.0f32; BLOCK], [0.0f32; BLOCK], [0.0f32; BLOCK]);
-    // SAFETY: as above.
-    unsafe {
+        );
+        let dt = _mm_mul_ps(
+            _mm_mul_ps(
+                _mm_set1_ps(3.0),
+                _mm_add_ps(
+                    _mm_add_ps(
+                        _mm_mul_ps(_mm_mul_ps(g(3), max_e), max_z),
+                        _mm_mul_ps(de, max_z),
+                    ),
+                    _mm_mul_ps(dz, max_e),
+                ),
+            ),
+            abs(inv_det),
+        );
+        ok = _mm_and_ps(ok, _mm_cmpgt_ps(t, dt));
+        let m = _mm_movemask_ps(ok) as u32;
+        if m == 0 {
+            return None;
+        }
+        // Smallest t among the accepted lanes (lowest lane on a tie).
+        let inf = _mm_set1_ps(f32::INFINITY);
+        let tm = _mm_or_ps(_mm_and_ps(ok, t), _mm_andnot_ps(ok, inf));
+        let mut tv = [0.0f32; BLOCK];
+        // `tv`, `e1v`, ... hold 4 f32; `storeu` tolerates any alignment.
+        _mm_storeu_ps(tv.as_mut_ptr(), tm);
+        let tmin = tv[0].min(tv[1]).min(tv[2].min(tv[3]));
+        let k = (_mm_movemask_ps(_mm_cmpeq_ps(tm, _mm_set1_ps(tmin))) as u32 & m).trailing_zeros()
+            as usize;
+        let (mut e1v, mut e2v, mut idv) = ([0.0f32; BLOCK], [0.0f32; BLOCK], [0.0f32; BLOCK]);
         _mm_storeu_ps(e1v.as_mut_ptr(), e1);
         _mm_storeu_ps(e2v.as_mut_ptr(), e2);
         _mm_storeu_ps(idv.as_mut_ptr(), inv_det);
+        Some((k, tv[k], e1v[k] * idv[k], e2v[k] * idv[k]))
     }
-    Some((k, tv[k], e1v[k] * idv[k], e2v[k] * idv[k]))
 }
 
 /// The watertight test for a ray whose dominant axis is `KZ`. Returns
@@ -340,5 +341,66 @@ pub fn intersect_triangle(
         0 => intersect_wt::<0>(&r, &tri, t_max),
         1 => intersect_wt::<1>(&r, &tri, t_max),
         _ => intersect_wt::<2>(&r, &tri, t_max),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SIMD block test agrees bit for bit with the lane-by-lane test,
+    /// including shared edges and vertices (small integer grids make many
+    /// edge functions exactly 0) and padding lanes.
+    #[test]
+    fn block_test_matches_lane_test() {
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = move |k: u64| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s % k) as f32
+        };
+        let mut hits = 0;
+        for it in 0..200_000 {
+            let mut blk = Tri4::EMPTY;
+            let lanes = 1 + it % BLOCK;
+            for k in 0..lanes {
+                for v in 0..3 {
+                    for a in 0..3 {
+                        blk.p[v][a][k] = rnd(5) - 2.0;
+                    }
+                }
+                blk.prim[k] = k as u32;
+            }
+            let o = Vec3::new(rnd(9) - 4.0, rnd(9) - 4.0, rnd(9) - 4.0) * 0.5;
+            let d = Vec3::new(rnd(9) - 4.0, rnd(9) - 4.0, rnd(9) - 4.0);
+            let ray = Ray::new(o, d);
+            if !ray.is_valid(1e30) {
+                continue;
+            }
+            let r = PreparedRay::new(&ray);
+            let t_max = if it % 3 == 0 { 1.0 } else { f32::INFINITY };
+            let (a, b) = match r.kz {
+                0 => (
+                    intersect4::<0, true>(&r, &blk, t_max),
+                    intersect4::<0, false>(&r, &blk, t_max),
+                ),
+                1 => (
+                    intersect4::<1, true>(&r, &blk, t_max),
+                    intersect4::<1, false>(&r, &blk, t_max),
+                ),
+                _ => (
+                    intersect4::<2, true>(&r, &blk, t_max),
+                    intersect4::<2, false>(&r, &blk, t_max),
+                ),
+            };
+            let bits = |h: Option<(usize, f32, f32, f32)>| {
+                h.map(|(k, t, b1, b2)| (k, t.to_bits(), b1.to_bits(), b2.to_bits()))
+            };
+            assert_eq!(bits(a), bits(b), "iteration {it}");
+            assert!(a.is_none_or(|h| h.0 < lanes), "padding lane hit");
+            hits += usize::from(a.is_some());
+        }
+        assert!(hits > 10_000, "{hits}");
     }
 }
