@@ -15,6 +15,8 @@ impl Plugin for DefaultPlugins {
             .add_plugin_mut(&raystage_textures::SolidPlugin)
             .add_plugin_mut(&raystage_textures::CheckerPlugin)
             .add_plugin_mut(&raystage_textures::ImagePlugin);
+        b.add_plugin_mut(&raystage_torus::TorusPlugin);
+        b.add_plugin_mut(&raystage_marble::MarblePlugin);
     }
 }
 
