@@ -31,7 +31,7 @@ pub use name::Name;
 pub use ray::Ray;
 pub use sampling::SampleStream;
 pub use settings::{Occlusion, RenderSettings, SampleMethod};
-pub use shape::{Shape, ShapeSet, ShapeTable};
+pub use shape::{Shape, ShapeSet, ShapeTable, TraversalCost};
 pub use surface::Surface;
 pub use texture::Texture;
 pub use validate::Validate;

@@ -25,6 +25,35 @@ pub trait Shape: Send + Sync + 'static {
     fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
         self.intersect(ray, t_max).is_some()
     }
+
+    /// [`Shape::intersect`] that also counts its work, for statistics and heat maps. The
+    /// default counts one primitive test; shapes with inner structure (meshes) count nodes.
+    fn intersect_counted(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        cost: &mut TraversalCost,
+    ) -> Option<ShapeHit> {
+        cost.primitives += 1;
+        self.intersect(ray, t_max)
+    }
+}
+
+/// Work done by counted queries.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct TraversalCost {
+    /// BVH nodes visited (top level and inside meshes).
+    pub bvh_nodes: u64,
+    /// Primitive tests (a mesh's triangles count one each).
+    pub primitives: u64,
+}
+
+impl TraversalCost {
+    /// Adds `other` into `self`.
+    pub fn add(&mut self, other: &TraversalCost) {
+        self.bvh_nodes += other.bvh_nodes;
+        self.primitives += other.primitives;
+    }
 }
 
 /// A type-erased table of primitives of one kind, each tagged with the scene object it
@@ -42,6 +71,14 @@ pub trait ShapeSet: Send + Sync {
     fn intersect_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> Option<ShapeHit>;
     /// Any hit on primitive `prim` only.
     fn occluded_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> bool;
+    /// [`ShapeSet::intersect_prim`], counting its work.
+    fn intersect_prim_counted(
+        &self,
+        prim: u32,
+        ray: &Ray,
+        t_max: f64,
+        cost: &mut TraversalCost,
+    ) -> Option<ShapeHit>;
     /// Surface data of a hit on `prim`.
     fn surface(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit;
     /// Bounds of `prim` (`None`: unbounded).
@@ -139,6 +176,15 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
     #[inline]
     fn occluded_prim(&self, prim: u32, ray: &Ray, t_max: f64) -> bool {
         self.shapes[prim as usize].occluded(ray, t_max)
+    }
+    fn intersect_prim_counted(
+        &self,
+        prim: u32,
+        ray: &Ray,
+        t_max: f64,
+        cost: &mut TraversalCost,
+    ) -> Option<ShapeHit> {
+        self.shapes[prim as usize].intersect_counted(ray, t_max, cost)
     }
     fn surface(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         self.shapes[prim as usize].surface(ray, hit)

@@ -1,7 +1,7 @@
 //! Closest-hit and any-hit queries over all shape tables.
 
 use raystage_core::shape::{better, next_up};
-use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit};
+use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit, TraversalCost};
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,6 +134,19 @@ impl SceneGeometry {
             return None;
         }
         let mut best: Option<SceneHit> = None;
+        if let Some(top) = &self.top {
+            for &(s, p) in &top.unbounded {
+                self.offer(s, p, ray, t_max, &mut best);
+            }
+            let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
+            let start = best.map_or(t_max, |b| b.hit.t);
+            top.bvh.traverse(&r32, up32(start), |i, _| {
+                let (s, p) = top.refs[i as usize];
+                self.offer(s, p, ray, t_max, &mut best)
+                    .then(|| up32(best.map_or(t_max, |b| b.hit.t)))
+            });
+            return best;
+        }
         for (si, set) in self.sets.iter().enumerate() {
             let limit = best.map_or(t_max, |b| next_up(b.hit.t));
             let Some((prim, h)) = set.closest(ray, limit) else {
@@ -147,6 +160,82 @@ impl SceneGeometry {
                     object,
                     hit: h,
                 });
+            }
+        }
+        best
+    }
+
+    /// Tests one primitive; replaces `best` and returns true if it is closer.
+    #[inline]
+    fn offer(&self, s: u32, p: u32, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) -> bool {
+        let set = &self.sets[s as usize];
+        let limit = best.map_or(t_max, |b| next_up(b.hit.t));
+        let Some(h) = set.intersect_prim(p, ray, limit) else {
+            return false;
+        };
+        let object = set.object(p);
+        let win = better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max);
+        if win {
+            *best = Some(SceneHit {
+                set: s,
+                prim: p,
+                object,
+                hit: h,
+            });
+        }
+        win
+    }
+
+    /// [`SceneGeometry::closest`] that counts the work: top-level BVH candidates and what each
+    /// primitive reports (mesh BVH nodes). Slower; for statistics and heat maps.
+    #[must_use]
+    pub fn closest_counted(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        cost: &mut TraversalCost,
+    ) -> Option<SceneHit> {
+        if !ray.is_valid() {
+            return None;
+        }
+        let mut best: Option<SceneHit> = None;
+        let offer = |s: u32, p: u32, best: &mut Option<SceneHit>, cost: &mut TraversalCost| {
+            let set = &self.sets[s as usize];
+            let limit = best.map_or(t_max, |b| next_up(b.hit.t));
+            let Some(h) = set.intersect_prim_counted(p, ray, limit, cost) else {
+                return false;
+            };
+            let object = set.object(p);
+            let win = better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max);
+            if win {
+                *best = Some(SceneHit {
+                    set: s,
+                    prim: p,
+                    object,
+                    hit: h,
+                });
+            }
+            win
+        };
+        match &self.top {
+            Some(top) => {
+                for &(s, p) in &top.unbounded {
+                    offer(s, p, &mut best, cost);
+                }
+                let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
+                let start = best.map_or(t_max, |b| b.hit.t);
+                top.bvh.traverse(&r32, up32(start), |i, _| {
+                    cost.bvh_nodes += 1; // the top level counts the leaf entries it reaches
+                    let (s, p) = top.refs[i as usize];
+                    offer(s, p, &mut best, cost).then(|| up32(best.map_or(t_max, |b| b.hit.t)))
+                });
+            }
+            None => {
+                for (s, set) in self.sets.iter().enumerate() {
+                    for p in 0..set.len() as u32 {
+                        offer(s as u32, p, &mut best, cost);
+                    }
+                }
             }
         }
         best

@@ -256,6 +256,28 @@ impl Shape for MeshInstance {
         self.data.bvh.occluded(&self.local_ray(ray), t_max as f32)
     }
 
+    fn intersect_counted(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        cost: &mut raystage_core::TraversalCost,
+    ) -> Option<ShapeHit> {
+        let mut c = raystage_bvh::TraversalCounters::default();
+        let h = self
+            .data
+            .bvh
+            .intersect_counted(&self.local_ray(ray), up32(t_max), &mut c);
+        cost.bvh_nodes += c.nodes_visited;
+        cost.primitives += c.triangles_tested;
+        let h = h?;
+        let t = f64::from(h.t);
+        (t < t_max).then_some(ShapeHit {
+            t,
+            param: DVec2::new(h.b1.into(), h.b2.into()),
+            sub: h.prim,
+        })
+    }
+
     fn surface(&self, _ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let d = &*self.data;
         let tri = d.triangles[hit.sub as usize];

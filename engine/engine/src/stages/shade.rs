@@ -117,7 +117,9 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
             if f.occlusion { "" } else { " (not enabled)" }
         ),
         {
-            let (n, names) = p.registry.count_tagged(p.world, crate::stage::TEXTURE_LOOKUP);
+            let (n, names) = p
+                .registry
+                .count_tagged(p.world, crate::stage::TEXTURE_LOOKUP);
             if n == 0 {
                 "textures: off (every colour is constant: no texture lookups)".to_string()
             } else {
