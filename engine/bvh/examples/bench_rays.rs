@@ -72,6 +72,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
+        let mut builds = Vec::new();
+        for _ in 0..repeat.max(1) {
+            let c0 = cpu_ns();
+            let b = pool.install(|| TriangleBvh::build(&v, &f))?;
+            builds.push((cpu_ns() - c0) as f64 * 1e-6);
+            drop(b);
+        }
+        let s: Vec<String> = builds.iter().map(|t| format!("{t:.2}")).collect();
+        println!("ours: build cpu ms {}", s.join(" "));
         let mut runs = Vec::new();
         for _ in 0..repeat.max(1) {
             let c0 = cpu_ns();

@@ -7,8 +7,16 @@ use glam::{UVec4, Vec4};
 
 use crate::aabb::Aabb;
 
-/// Number of SAH bins per axis.
+/// Number of SAH bins per axis (most; small nodes use fewer, see `bins_for`).
 const BINS: usize = 16;
+
+/// Bins for a node of `n` primitives: 16, down to 8 below 64 primitives (the
+/// three 16-bin sweeps cost more than binning a small node).
+#[inline]
+fn bins_for(n: usize) -> usize {
+    if n < SMALL_NODE { BINS / 2 } else { BINS }
+}
+const SMALL_NODE: usize = 64;
 /// Below this depth SAH decides; deeper nodes take index-median splits only, so
 /// the depth stays below `SAH_DEPTH_CAP + log2(n)` even for adversarial inputs
 /// (robustness.md case 34).
@@ -174,15 +182,16 @@ struct Split {
     last_left: u32,
     cmin: Vec4,
     scale: Vec4,
+    max_bin: u32,
 }
 
 impl Split {
     #[inline]
-    fn bins(cmin: Vec4, scale: Vec4, p: &PrimRef) -> UVec4 {
+    fn bins(cmin: Vec4, scale: Vec4, max_bin: u32, p: &PrimRef) -> UVec4 {
         // Float-to-int `as` saturates (NaN -> 0); min() keeps indices in range.
         ((p.c2() - cmin) * scale)
             .as_uvec4()
-            .min(UVec4::splat(BINS as u32 - 1))
+            .min(UVec4::splat(max_bin))
     }
 }
 
@@ -190,10 +199,12 @@ impl Split {
 /// leaf cost, for small nodes) separates anything.
 fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> Option<Split> {
     let ext = (cb.hi - cb.lo).truncate();
+    let nb = bins_for(refs.len());
+    let max_bin = nb as u32 - 1;
     let mut scale = Vec4::ZERO;
     for a in 0..3 {
         if ext[a] > 0.0 {
-            scale[a] = BINS as f32 * (1.0 - 1e-6) / ext[a];
+            scale[a] = nb as f32 * (1.0 - 1e-6) / ext[a];
         }
     }
     if scale == Vec4::ZERO {
@@ -205,7 +216,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
         count: 0,
     }; BINS]; 3];
     for p in refs {
-        let k = Split::bins(cmin, scale, p);
+        let k = Split::bins(cmin, scale, max_bin, p);
         for a in 0..3 {
             let bin = &mut bins[a][k[a] as usize];
             bin.bounds.grow_box(p);
@@ -224,7 +235,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
         let mut right_cost = [0.0f64; BINS];
         let mut acc = B4::EMPTY;
         let mut cnt = 0u32;
-        for k in (1..BINS).rev() {
+        for k in (1..nb).rev() {
             acc = acc.union(bins[a][k].bounds);
             cnt += bins[a][k].count;
             right_cost[k] = if cnt == 0 {
@@ -235,7 +246,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
         }
         let mut acc = B4::EMPTY;
         let mut cnt = 0u32;
-        for k in 0..BINS - 1 {
+        for k in 0..nb - 1 {
             acc = acc.union(bins[a][k].bounds);
             cnt += bins[a][k].count;
             if cnt == 0 || cnt as usize == n {
@@ -249,6 +260,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
                     last_left: k as u32,
                     cmin,
                     scale,
+                    max_bin,
                 });
             }
         }
@@ -289,7 +301,9 @@ fn build_rec(
         b: n as u32,
         leaf: true,
     };
-    if n == 1 {
+    // A leaf of at most one block costs 1, and any split costs at least the
+    // traversal step: SAH would make this a leaf anyway.
+    if n == 1 || (n <= params.block as usize && n <= params.max_leaf && params.trav_cost >= 1.0) {
         out.push(leaf);
         return me;
     }
@@ -298,10 +312,16 @@ fn build_rec(
     } else {
         None
     };
+    // The SAH partition also accumulates both sides' bounds (saves a pass).
+    let mut sides = None;
     let mut mid = match sah {
-        Some(s) => partition(refs, |p| {
-            Split::bins(s.cmin, s.scale, p)[s.axis] <= s.last_left
-        }),
+        Some(s) => {
+            let (mid, l, r) = partition_bounds(refs, |p| {
+                Split::bins(s.cmin, s.scale, s.max_bin, p)[s.axis] <= s.last_left
+            });
+            sides = Some((l, r));
+            mid
+        }
         None if n <= params.max_leaf => {
             out.push(leaf);
             return me;
@@ -312,6 +332,7 @@ fn build_rec(
         // Object median along the widest centroid axis (by index when all
         // centroids coincide): halves n, so depth stays logarithmic.
         mid = n / 2;
+        sides = None;
         let ext = (cb.hi - cb.lo).truncate();
         let axis = ext.max_position();
         if ext[axis] > 0.0 {
@@ -325,8 +346,7 @@ fn build_rec(
         leaf: false,
     });
     let (li, ri) = refs.split_at_mut(mid);
-    let (lb, lcb) = bounds_of(li);
-    let (rb, rcb) = bounds_of(ri);
+    let ((lb, lcb), (rb, rcb)) = sides.unwrap_or_else(|| (bounds_of(li), bounds_of(ri)));
     let (l, r) = if n >= PAR_THRESHOLD {
         let (mut lv, mut rv) = rayon::join(
             || {
@@ -366,17 +386,29 @@ fn append(out: &mut Vec<BuildNode>, sub: &mut Vec<BuildNode>) -> u32 {
     base
 }
 
-/// In-place partition; returns the number of elements for which `left` holds.
-fn partition(refs: &mut [PrimRef], left: impl Fn(&PrimRef) -> bool) -> usize {
+/// In-place partition; returns the number of elements for which `left` holds
+/// and the (box, doubled-centroid) bounds of the left and right parts.
+#[allow(clippy::type_complexity, reason = "private helper")]
+fn partition_bounds(
+    refs: &mut [PrimRef],
+    left: impl Fn(&PrimRef) -> bool,
+) -> (usize, (B4, B4), (B4, B4)) {
+    let (mut lb, mut lcb, mut rb, mut rcb) = (B4::EMPTY, B4::EMPTY, B4::EMPTY, B4::EMPTY);
     let mut i = 0;
     let mut j = refs.len();
     while i < j {
-        if left(&refs[i]) {
+        let p = refs[i];
+        if left(&p) {
+            lb.grow_box(&p);
+            lcb.grow_point(p.c2());
             i += 1;
         } else {
             j -= 1;
-            refs.swap(i, j);
+            rb.grow_box(&p);
+            rcb.grow_point(p.c2());
+            refs[i] = refs[j];
+            refs[j] = p;
         }
     }
-    i
+    (i, (lb, lcb), (rb, rcb))
 }
