@@ -94,12 +94,16 @@ pub fn camera() -> Camera {
     }
 }
 
-/// Runs the pipeline up to `link` on `world` and returns the engine holding the geometry.
+/// Runs the pipeline up to `link`, and on through `build-bvh` when the plan builds a
+/// top-level BVH (8 or more bounded primitives), on `world`; returns the engine holding the
+/// geometry, so that queries go through whatever acceleration renders use.
 pub fn linked(mut world: World) -> Engine {
     world.spawn((camera(),));
     let mut e = raystage_plugins::default_engine();
     e.set_scene(world, small(4, 4), None);
-    e.run_until("link").expect("link");
+    let bvh = e.plan().entry("build-bvh").is_some_and(|p| p.run);
+    e.run_until(if bvh { "build-bvh" } else { "link" })
+        .expect("link");
     e
 }
 

@@ -1,9 +1,9 @@
 //! A.5: acceleration and traversal (cases 27-35), through the engine's `SceneGeometry`.
 //!
 //! The root package cannot name `raystage_bvh` (not a dev-dependency), so these cases test
-//! what renders use: `SceneGeometry::closest` / `occluded` must equal a brute-force loop over
-//! every primitive (`brute_closest`). Today that is a linear scan; once the link stage builds
-//! a BVH the same tests check the BVH's box test, build and traversal.
+//! what renders use: `SceneGeometry::closest` / `occluded`, with the top-level BVH that the
+//! `build-bvh` stage builds for 8 or more bounded primitives (`linked` runs it), must equal a
+//! brute-force loop over every primitive (`brute_closest`).
 
 use hecs::World;
 use raystage_core::{Aabb, DVec3, Ray, Validate};
@@ -100,6 +100,10 @@ fn case_28_every_primitive_hit_by_the_exact_test_is_found() {
     }
     let e = linked(w);
     let g = geometry(&e);
+    assert!(
+        g.has_top_level(),
+        "600 bounded primitives: the top-level BVH must be built"
+    );
     let mut hits = 0;
     for _ in 0..6000 {
         let v = verts[rng.below(verts.len())];

@@ -201,3 +201,45 @@ fn scene_hundred_thousand_copies_of_one_triangle() {
     assert_eq!(c.nonfinite_dropped, 0);
     assert!(film.pixels.iter().any(|p| p.x > 0.5), "triangle not lit");
 }
+
+#[test]
+fn scene_million_copies_of_one_triangle_in_a_mesh() {
+    // Embree's overlapping_primitives at full size: one OBJ mesh holding 10^6 copies of the
+    // same triangle (written to a scratch file; 6 MB is too big to keep in scenes/). The
+    // mesh BVH must build (every centroid is the same point, so no split separates them) and
+    // the render must be finite and lit, with nothing dropped.
+    let dir = crate::common::scratch("robustness-million-triangles");
+    let obj = dir.join("copies.obj");
+    let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    text.reserve(8_000_000);
+    for _ in 0..1_000_000 {
+        text.push_str("f 1 2 3\n");
+    }
+    std::fs::write(&obj, text).unwrap();
+    let mut w = World::new();
+    w.spawn((raystage_core::Camera {
+        origin: DVec3::new(0.3, 0.3, 3.0),
+        direction: DVec3::new(0.0, 1e-9, -1.0),
+        zoom: 2.0,
+    },));
+    w.spawn((raystage_core::Light {
+        position: DVec3::new(0.0, 0.0, 10.0),
+        radius: 0.0,
+        color: DVec3::ONE,
+        intensity: 1.0,
+    },));
+    w.spawn((raystage_shapes::Mesh {
+        path: obj.display().to_string(),
+        scale: DVec3::ONE,
+        rotate: DVec3::ZERO,
+        translate: DVec3::ZERO,
+        smooth: false,
+    },));
+    let start = std::time::Instant::now();
+    let (film, c) = render(w, small(6, 4));
+    let secs = start.elapsed().as_secs_f64();
+    assert_finite(&film, "million copies");
+    assert_eq!(c.nonfinite_dropped, 0);
+    assert!(film.pixels.iter().any(|p| p.x > 0.5), "triangle not lit");
+    eprintln!("million copies: loaded, built and rendered in {secs:.2} s");
+}

@@ -225,8 +225,7 @@ fn case_42_two_facing_mirrors_at_full_recursion() {
     e.set_scene(mirrors(), settings_rec(4, 4, 1001), None);
     let err = e
         .run()
-        .err()
-        .expect("recursion 1001 must be rejected")
+        .expect_err("recursion 1001 must be rejected")
         .to_string();
     assert!(err.contains("recursion"), "{err}");
 }

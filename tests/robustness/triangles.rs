@@ -241,11 +241,7 @@ fn case_13_degenerate_triangles_are_rejected_not_nan() {
         w.spawn((t,));
         let mut e = raystage_plugins::default_engine();
         e.set_scene(w, small(2, 2), None);
-        let msg = e
-            .run_until("link")
-            .err()
-            .expect("link must fail")
-            .to_string();
+        let msg = e.run_until("link").expect_err("link must fail").to_string();
         assert!(msg.contains("zero area"), "{msg}");
     }
 }
