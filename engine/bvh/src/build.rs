@@ -188,10 +188,22 @@ struct Split {
 impl Split {
     #[inline]
     fn bins(cmin: Vec4, scale: Vec4, max_bin: u32, p: &PrimRef) -> UVec4 {
-        // Float-to-int `as` saturates (NaN -> 0); min() keeps indices in range.
-        ((p.c2() - cmin) * scale)
-            .as_uvec4()
-            .min(UVec4::splat(max_bin))
+        // Clamped in float (centroids are finite, so no NaN), then truncated:
+        // one `cvttps2dq` instead of a scalar saturating f32 -> u32 per lane.
+        let v = ((p.c2() - cmin) * scale)
+            .max(Vec4::ZERO)
+            .min(Vec4::splat(max_bin as f32));
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{__m128i, _mm_cvttps_epi32};
+            // SAFETY: SSE2 is part of the x86-64 baseline; the lanes are in
+            // 0..=max_bin, so the truncation is exact and non-negative.
+            let i: __m128i = unsafe { _mm_cvttps_epi32(v.into()) };
+            // SAFETY: `__m128i` and `UVec4` are both four 32-bit lanes.
+            unsafe { std::mem::transmute::<__m128i, UVec4>(i) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        v.as_uvec4()
     }
 }
 
@@ -211,16 +223,34 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
         return None; // all centroids coincide
     }
     let cmin = cb.lo;
-    let mut bins = [[Bin {
+    const EMPTY_BIN: Bin = Bin {
         bounds: B4::EMPTY,
         count: 0,
-    }; BINS]; 3];
-    for p in refs {
+    };
+    // Two sets of bins, alternating between primitives, so that consecutive
+    // primitives in the same bin do not wait on each other's stores.
+    let mut bins = [[EMPTY_BIN; BINS]; 3];
+    let mut bins2 = [[EMPTY_BIN; BINS]; 3];
+    let add = |bins: &mut [[Bin; BINS]; 3], p: &PrimRef| {
         let k = Split::bins(cmin, scale, max_bin, p);
         for a in 0..3 {
             let bin = &mut bins[a][k[a] as usize];
             bin.bounds.grow_box(p);
             bin.count += 1;
+        }
+    };
+    let mut pairs = refs.chunks_exact(2);
+    for pq in &mut pairs {
+        add(&mut bins, &pq[0]);
+        add(&mut bins2, &pq[1]);
+    }
+    if let [p] = pairs.remainder() {
+        add(&mut bins, p);
+    }
+    for a in 0..3 {
+        for k in 0..nb {
+            bins[a][k].bounds = bins[a][k].bounds.union(bins2[a][k].bounds);
+            bins[a][k].count += bins2[a][k].count;
         }
     }
     let n = refs.len();
