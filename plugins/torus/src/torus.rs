@@ -50,8 +50,9 @@ use crate::roots::{Quartic, critical_points, refine};
 /// circle), also seen from inside the tube.
 ///
 /// Texture coordinates use [`UvKind::Planar`] with `uv = (u, v)` in `[0, 1)`:
-/// `u` = the angle around the axis / 2 pi (0 on the frame's first axis, increasing
-/// counter-clockwise seen from the tip of `axis`), `v` = the angle around the tube / 2 pi (0
+/// `u` = the angle around the axis / 2 pi (0 on the first axis of glam's
+/// `any_orthonormal_pair` of `axis`, which is +x for the axis +z; increasing counter-clockwise
+/// seen from the tip of `axis`), `v` = the angle around the tube / 2 pi (0
 /// on the outer equator, 0.25 on the side `axis` points to). An `Image` with `scale: 1` wraps
 /// once around the torus; `scale: 0.25` repeats it four times each way.
 ///
@@ -375,8 +376,8 @@ mod tests {
         assert!((h.t - 4.5).abs() < 1e-12);
         assert!((s.n - DVec3::Z).length() < 1e-12);
         assert_eq!(s.uv_kind, UvKind::Planar);
-        // u depends on the frame's first axis; v does not.
+        // Axis +z: u = 0 on +x, so +y is a quarter turn.
         assert!((s.uv.y - 0.25).abs() < 1e-12, "{}", s.uv);
-        assert!((0.0..1.0).contains(&s.uv.x));
+        assert!((s.uv.x - 0.25).abs() < 1e-12, "{}", s.uv);
     }
 }
