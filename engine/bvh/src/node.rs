@@ -86,8 +86,9 @@ pub struct TriangleBvh {
 /// SAH cost of a node visit relative to one 4-triangle block test.
 pub(crate) const TRAV_COST: f64 = 1.0;
 
-/// Largest leaf the builder makes (bounded even for a million copies of one triangle).
-pub(crate) const MAX_LEAF: usize = 8;
+/// Largest leaf the builder makes (bounded even for a million copies of one triangle):
+/// one [`Tri4`] block (1.5-2% faster than two blocks, BENCH_NOTES.md).
+pub(crate) const MAX_LEAF: usize = 4;
 
 impl TriangleBvh {
     /// Builds a BVH8 (a binary binned-SAH tree, collapsed) by binned SAH over `triangles` (indices into `positions`).

@@ -86,12 +86,12 @@ impl TriangleBvh {
         if self.nodes.is_empty() || !ray.is_valid(t_max) {
             return None;
         }
-        let r = PreparedRay::new(ray);
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is set only when the CPU reports AVX2 (see `build`).
-            return unsafe { self.dispatch_avx2::<ANY, COUNT>(&r, t_max, c) };
+            return unsafe { self.dispatch_avx2::<ANY, COUNT>(ray, t_max, c) };
         }
+        let r = PreparedRay::new(ray);
         match r.kz {
             0 => self.traverse::<0, ANY, COUNT, false>(&r, t_max, c),
             1 => self.traverse::<1, ANY, COUNT, false>(&r, t_max, c),
@@ -108,10 +108,12 @@ impl TriangleBvh {
     #[target_feature(enable = "avx2")]
     fn dispatch_avx2<const ANY: bool, const COUNT: bool>(
         &self,
-        r: &PreparedRay,
+        ray: &Ray,
         t_max: f32,
         c: &mut TraversalCounters,
     ) -> Option<TriHit> {
+        // Prepared here, so the per-ray setup is VEX code in registers.
+        let r = &PreparedRay::new(ray);
         match r.kz {
             0 => self.traverse::<0, ANY, COUNT, true>(r, t_max, c),
             1 => self.traverse::<1, ANY, COUNT, true>(r, t_max, c),
