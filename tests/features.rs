@@ -3,7 +3,9 @@
 //! exact; every example scene in `scenes/` also renders (small) without NaN.
 
 use hecs::World;
-use raystage_core::{Camera, DVec2, DVec3, Light, Occlusion, RenderSettings, SampleMethod, Surface};
+use raystage_core::{
+    Camera, DVec2, DVec3, Light, Occlusion, RenderSettings, SampleMethod, Surface,
+};
 use raystage_engine::{Counters, Film};
 use raystage_shapes::{Plane, Polygon, Sphere, Triangle};
 use raystage_textures::{Checker, Image, Solid};
@@ -15,20 +17,34 @@ fn render(world: World, settings: RenderSettings) -> (Film, Counters) {
     e.set_scene(world, settings, Some(&scene("features.ron")));
     e.run().expect("render");
     let r = e.resources();
-    (r.get::<Film>().unwrap().clone(), *r.get::<Counters>().unwrap())
+    (
+        r.get::<Film>().unwrap().clone(),
+        *r.get::<Counters>().unwrap(),
+    )
 }
 
 fn small(w: u32, h: u32) -> RenderSettings {
-    RenderSettings { width: w, height: h, ..RenderSettings::default() }
+    RenderSettings {
+        width: w,
+        height: h,
+        ..RenderSettings::default()
+    }
 }
 
 fn unlit() -> Surface {
-    Surface { unlit: true, ..Surface::default() }
+    Surface {
+        unlit: true,
+        ..Surface::default()
+    }
 }
 
 /// Looking straight down -z from height `z` (the direction's tiny y keeps the basis defined).
 fn top_camera(z: f64) -> Camera {
-    Camera { origin: DVec3::new(0.0, 0.0, z), direction: DVec3::new(0.0, 1e-9, -1.0), zoom: 1.0 }
+    Camera {
+        origin: DVec3::new(0.0, 0.0, z),
+        direction: DVec3::new(0.0, 1e-9, -1.0),
+        zoom: 1.0,
+    }
 }
 
 fn close(a: DVec3, b: DVec3, tol: f64) -> bool {
@@ -40,9 +56,24 @@ fn triangle_shows_its_colour_and_nothing_outside() {
     let mut w = World::new();
     w.spawn((top_camera(5.0),));
     let c = DVec3::new(0.2, 0.6, 0.9);
-    w.spawn((Triangle { vertices: [DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, -1.0, 0.0), DVec3::new(0.0, 1.0, 0.0)], uvs: None }, Solid { color: c }, unlit()));
+    w.spawn((
+        Triangle {
+            vertices: [
+                DVec3::new(-1.0, -1.0, 0.0),
+                DVec3::new(1.0, -1.0, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+            ],
+            uvs: None,
+        },
+        Solid { color: c },
+        unlit(),
+    ));
     let (film, _) = render(w, small(21, 21));
-    assert!(close(film.get(10, 10), c, 0.0), "centre {}", film.get(10, 10));
+    assert!(
+        close(film.get(10, 10), c, 0.0),
+        "centre {}",
+        film.get(10, 10)
+    );
     // Top corners of the image look past the triangle's apex: the sky.
     assert!(film.get(0, 0).z == 1.0 && film.get(20, 0).z == 1.0);
 }
@@ -52,11 +83,29 @@ fn textured_triangle_corners_show_their_texels() {
     // Texture coordinates of the three corners pick three different texels of the tile image.
     let tile = raystage_textures::image::ImageData::load(&scene("textures/tile.ppm")).unwrap();
     let (iw, ih) = (tile.width() as f64, tile.height() as f64);
-    let uvs = [DVec2::new(0.1, 0.9), DVec2::new(0.9, 0.9), DVec2::new(0.5, 0.1)];
+    let uvs = [
+        DVec2::new(0.1, 0.9),
+        DVec2::new(0.9, 0.9),
+        DVec2::new(0.5, 0.1),
+    ];
     let mut w = World::new();
     w.spawn((top_camera(5.0),));
-    let v = [DVec3::new(-2.0, -2.0, 0.0), DVec3::new(2.0, -2.0, 0.0), DVec3::new(0.0, 2.0, 0.0)];
-    w.spawn((Triangle { vertices: v, uvs: Some(uvs) }, Image { path: "textures/tile.ppm".into(), scale: 1.0 }, unlit()));
+    let v = [
+        DVec3::new(-2.0, -2.0, 0.0),
+        DVec3::new(2.0, -2.0, 0.0),
+        DVec3::new(0.0, 2.0, 0.0),
+    ];
+    w.spawn((
+        Triangle {
+            vertices: v,
+            uvs: Some(uvs),
+        },
+        Image {
+            path: "textures/tile.ppm".into(),
+            scale: 1.0,
+        },
+        unlit(),
+    ));
     let (film, _) = render(w, small(41, 41));
     // Pixel centre (20, 20) hits the world point (0, 0, 0) exactly: its barycentrics are
     // u = 1/4, v = 1/4, w = 1/2 (weights of v0, v1, v2).
@@ -69,7 +118,10 @@ fn textured_triangle_corners_show_their_texels() {
         .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
         .map(|(dx, dy)| tile.nearest(uv.x * iw + f64::from(dx), uv.y * ih + f64::from(dy)))
         .collect();
-    assert!(near.iter().any(|t| close(*t, got, 1e-12)), "{got} not near texel {expected}");
+    assert!(
+        near.iter().any(|t| close(*t, got, 1e-12)),
+        "{got} not near texel {expected}"
+    );
 }
 
 #[test]
@@ -78,8 +130,24 @@ fn concave_polygon_has_a_hole_in_its_notch() {
     w.spawn((top_camera(5.0),));
     let c = DVec3::new(1.0, 0.5, 0.0);
     // An L: the square (0..2, 0..2) minus its top-right quarter (1..2, 1..2).
-    let l = [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (1.0, 1.0), (1.0, 2.0), (0.0, 2.0)];
-    w.spawn((Polygon { vertices: l.iter().map(|&(x, y)| DVec3::new(x - 1.0, y - 1.0, 0.0)).collect() }, Solid { color: c }, unlit()));
+    let l = [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 1.0),
+        (1.0, 1.0),
+        (1.0, 2.0),
+        (0.0, 2.0),
+    ];
+    w.spawn((
+        Polygon {
+            vertices: l
+                .iter()
+                .map(|&(x, y)| DVec3::new(x - 1.0, y - 1.0, 0.0))
+                .collect(),
+        },
+        Solid { color: c },
+        unlit(),
+    ));
     let (film, _) = render(w, small(41, 41));
     let at = |x: f64, y: f64| {
         // World (x, y) on z = 0 seen from z = 5 with a 1-unit-wide plane at distance 1:
@@ -91,7 +159,10 @@ fn concave_polygon_has_a_hole_in_its_notch() {
     assert!(close(at(-0.5, -0.5), c, 0.0), "arm");
     assert!(close(at(-0.5, 0.5), c, 0.0), "arm");
     assert!(close(at(0.5, -0.5), c, 0.0), "arm");
-    assert!(at(0.5, 0.5).z == 1.0 && at(0.5, 0.5).x != c.x, "the notch shows the sky");
+    assert!(
+        at(0.5, 0.5).z == 1.0 && at(0.5, 0.5).x != c.x,
+        "the notch shows the sky"
+    );
 }
 
 #[test]
@@ -99,8 +170,19 @@ fn plane_checker_follows_the_legacy_parity_rule() {
     let mut w = World::new();
     w.spawn((top_camera(10.0),));
     let (a, b) = (DVec3::new(0.1, 0.1, 0.1), DVec3::ONE);
-    let checker = Checker { color: a, color2: b, scale: 2.0 };
-    w.spawn((Plane { point: DVec3::ZERO, normal: DVec3::Z }, checker, unlit()));
+    let checker = Checker {
+        color: a,
+        color2: b,
+        scale: 2.0,
+    };
+    w.spawn((
+        Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        checker,
+        unlit(),
+    ));
     let (film, _) = render(w, small(64, 64));
     let cam = top_camera(10.0).try_basis(64, 64).unwrap();
     let mut flips = 0;
@@ -119,14 +201,32 @@ fn sphere_image_texture_uses_the_legacy_spherical_mapping() {
     let earth = raystage_textures::image::ImageData::load(&scene("textures/earth2.ppm")).unwrap();
     let mut w = World::new();
     // Looking along +y at a unit sphere: the centre pixel sees the normal (0, -1, 0).
-    w.spawn((Camera { origin: DVec3::new(0.0, -5.0, 0.0), direction: DVec3::Y, zoom: 1.0 },));
-    w.spawn((Sphere { center: DVec3::ZERO, radius: 1.0 }, Image { path: "textures/earth2.ppm".into(), scale: 1.0 }, unlit()));
+    w.spawn((Camera {
+        origin: DVec3::new(0.0, -5.0, 0.0),
+        direction: DVec3::Y,
+        zoom: 1.0,
+    },));
+    w.spawn((
+        Sphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        },
+        Image {
+            path: "textures/earth2.ppm".into(),
+            scale: 1.0,
+        },
+        unlit(),
+    ));
     let (film, _) = render(w, small(8, 8));
     // The sample of pixel (4, 4) is the image-plane centre: normal exactly -y.
     let uv = raystage_shapes::sphere::spherical_uv(DVec3::new(0.0, -1.0, 0.0));
     let (iw, ih) = (earth.width() as f64, earth.height() as f64);
     let expected = earth.nearest(uv.x * iw, ih - uv.y * ih);
-    assert!(close(film.get(4, 4), expected, 1e-12), "{} vs {expected}", film.get(4, 4));
+    assert!(
+        close(film.get(4, 4), expected, 1e-12),
+        "{} vs {expected}",
+        film.get(4, 4)
+    );
 }
 
 #[test]
@@ -135,9 +235,26 @@ fn soft_shadow_penumbra_is_between_umbra_and_light_and_adapts() {
     let mut w = World::new();
     // The camera sits below the blocker, so it sees only the floor and its shadow.
     w.spawn((top_camera(3.0),));
-    w.spawn((Light { position: DVec3::new(0.0, 0.0, 10.0), radius: 1.0, color: DVec3::ONE, intensity: 1.0 },));
-    w.spawn((Sphere { center: DVec3::new(0.0, 0.0, 5.0), radius: 0.5 }, Solid { color: DVec3::ONE }));
-    w.spawn((Plane { point: DVec3::ZERO, normal: DVec3::Z }, Solid { color: DVec3::ONE }));
+    w.spawn((Light {
+        position: DVec3::new(0.0, 0.0, 10.0),
+        radius: 1.0,
+        color: DVec3::ONE,
+        intensity: 1.0,
+    },));
+    w.spawn((
+        Sphere {
+            center: DVec3::new(0.0, 0.0, 5.0),
+            radius: 0.5,
+        },
+        Solid { color: DVec3::ONE },
+    ));
+    w.spawn((
+        Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        Solid { color: DVec3::ONE },
+    ));
     let mut s = small(33, 33);
     s.soft_shadows = true;
     let (film, counters) = render(w, s);
@@ -145,19 +262,48 @@ fn soft_shadow_penumbra_is_between_umbra_and_light_and_adapts() {
     // strictly between 0 and the unshadowed Lambert term (about 1 right below the light).
     let centre = film.get(16, 16).x;
     let far = film.get(0, 16).x;
-    assert!(centre > 0.0 && centre < far, "penumbra {centre} vs lit {far}");
+    assert!(
+        centre > 0.0 && centre < far,
+        "penumbra {centre} vs lit {far}"
+    );
     // Adaptive sampling took more than the 15 base samples per lit hit somewhere.
     let hits = 33 * 33;
-    assert!(counters.light_samples > 15 * hits, "{} light samples", counters.light_samples);
+    assert!(
+        counters.light_samples > 15 * hits,
+        "{} light samples",
+        counters.light_samples
+    );
 }
 
 #[test]
 fn random_sampling_differs_from_uniform_but_keeps_the_mean() {
     let build = |method| {
         let mut w = World::new();
-        w.spawn((Camera { origin: DVec3::new(0.0, -5.0, 1.0), direction: DVec3::new(0.0, 1.0, -0.1), zoom: 1.0 },));
-        w.spawn((Sphere { center: DVec3::new(0.0, 0.0, 1.0), radius: 1.0 }, Solid { color: DVec3::ONE }, unlit()));
-        w.spawn((Plane { point: DVec3::ZERO, normal: DVec3::Z }, Checker { color: DVec3::ZERO, color2: DVec3::ONE, scale: 0.5 }, unlit()));
+        w.spawn((Camera {
+            origin: DVec3::new(0.0, -5.0, 1.0),
+            direction: DVec3::new(0.0, 1.0, -0.1),
+            zoom: 1.0,
+        },));
+        w.spawn((
+            Sphere {
+                center: DVec3::new(0.0, 0.0, 1.0),
+                radius: 1.0,
+            },
+            Solid { color: DVec3::ONE },
+            unlit(),
+        ));
+        w.spawn((
+            Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            Checker {
+                color: DVec3::ZERO,
+                color2: DVec3::ONE,
+                scale: 0.5,
+            },
+            unlit(),
+        ));
         let mut s = small(48, 36);
         s.supersample = 4;
         s.sample_method = method;
@@ -166,7 +312,12 @@ fn random_sampling_differs_from_uniform_but_keeps_the_mean() {
     let (u, r) = (build(SampleMethod::Uniform), build(SampleMethod::Random));
     let mean = |f: &Film| f.pixels.iter().map(|p| p.x).sum::<f64>() / f.pixels.len() as f64;
     assert!(u.pixels != r.pixels);
-    assert!((mean(&u) - mean(&r)).abs() < 0.01, "{} vs {}", mean(&u), mean(&r));
+    assert!(
+        (mean(&u) - mean(&r)).abs() < 0.01,
+        "{} vs {}",
+        mean(&u),
+        mean(&r)
+    );
 }
 
 #[test]
@@ -174,18 +325,53 @@ fn transparent_index_one_sphere_is_invisible() {
     // Opacity 1, index 1: light passes straight through; the image is the scene without it.
     let scene_with = |glass: bool| {
         let mut w = World::new();
-        w.spawn((Camera { origin: DVec3::new(0.0, -5.0, 1.0), direction: DVec3::new(0.0, 1.0, -0.1), zoom: 1.0 },));
-        w.spawn((Light { position: DVec3::new(-3.0, -5.0, 8.0), radius: 0.0, color: DVec3::ONE, intensity: 1.0 },));
-        w.spawn((Plane { point: DVec3::ZERO, normal: DVec3::Z }, Checker { color: DVec3::splat(0.2), color2: DVec3::ONE, scale: 0.5 }, unlit()));
+        w.spawn((Camera {
+            origin: DVec3::new(0.0, -5.0, 1.0),
+            direction: DVec3::new(0.0, 1.0, -0.1),
+            zoom: 1.0,
+        },));
+        w.spawn((Light {
+            position: DVec3::new(-3.0, -5.0, 8.0),
+            radius: 0.0,
+            color: DVec3::ONE,
+            intensity: 1.0,
+        },));
+        w.spawn((
+            Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            Checker {
+                color: DVec3::splat(0.2),
+                color2: DVec3::ONE,
+                scale: 0.5,
+            },
+            unlit(),
+        ));
         if glass {
-            w.spawn((Sphere { center: DVec3::new(0.0, 0.0, 1.0), radius: 1.0 }, Surface { opacity: 1.0, refraction: 1.0, ..Surface::default() }));
+            w.spawn((
+                Sphere {
+                    center: DVec3::new(0.0, 0.0, 1.0),
+                    radius: 1.0,
+                },
+                Surface {
+                    opacity: 1.0,
+                    refraction: 1.0,
+                    ..Surface::default()
+                },
+            ));
         }
         let mut s = small(40, 30);
         s.recursion = 4;
         render(w, s).0
     };
     let (with, without) = (scene_with(true), scene_with(false));
-    let worst = with.pixels.iter().zip(&without.pixels).map(|(a, b)| (*a - *b).abs().max_element()).fold(0.0, f64::max);
+    let worst = with
+        .pixels
+        .iter()
+        .zip(&without.pixels)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0, f64::max);
     assert!(worst < 1e-9, "largest difference {worst}");
 }
 
@@ -193,16 +379,48 @@ fn transparent_index_one_sphere_is_invisible() {
 fn refraction_bends_and_total_internal_reflection_stays_finite() {
     for ior in [1.5, 100.0] {
         let mut w = World::new();
-        w.spawn((Camera { origin: DVec3::new(0.0, -5.0, 1.0), direction: DVec3::new(0.0, 1.0, -0.1), zoom: 1.0 },));
-        w.spawn((Light { position: DVec3::new(-3.0, -5.0, 8.0), radius: 0.0, color: DVec3::ONE, intensity: 1.0 },));
-        w.spawn((Plane { point: DVec3::ZERO, normal: DVec3::Z }, Checker { color: DVec3::splat(0.2), color2: DVec3::ONE, scale: 0.5 }));
-        w.spawn((Sphere { center: DVec3::new(0.0, 0.0, 1.0), radius: 1.0 }, Surface { opacity: 0.9, refraction: ior, ..Surface::default() }));
+        w.spawn((Camera {
+            origin: DVec3::new(0.0, -5.0, 1.0),
+            direction: DVec3::new(0.0, 1.0, -0.1),
+            zoom: 1.0,
+        },));
+        w.spawn((Light {
+            position: DVec3::new(-3.0, -5.0, 8.0),
+            radius: 0.0,
+            color: DVec3::ONE,
+            intensity: 1.0,
+        },));
+        w.spawn((
+            Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            Checker {
+                color: DVec3::splat(0.2),
+                color2: DVec3::ONE,
+                scale: 0.5,
+            },
+        ));
+        w.spawn((
+            Sphere {
+                center: DVec3::new(0.0, 0.0, 1.0),
+                radius: 1.0,
+            },
+            Surface {
+                opacity: 0.9,
+                refraction: ior,
+                ..Surface::default()
+            },
+        ));
         let mut s = small(40, 30);
         s.recursion = 8;
         let (film, counters) = render(w, s);
         assert!(film.pixels.iter().all(|p| p.is_finite()));
         assert_eq!(counters.nonfinite_dropped, 0);
-        assert!(counters.refraction_rays > 0, "ior {ior}: refraction rays cast");
+        assert!(
+            counters.refraction_rays > 0,
+            "ior {ior}: refraction rays cast"
+        );
     }
 }
 
@@ -210,18 +428,38 @@ fn refraction_bends_and_total_internal_reflection_stays_finite() {
 fn occlusion_darkens_contact_and_counts_its_rays() {
     let mut w = World::new();
     w.spawn((top_camera(6.0),));
-    w.spawn((Sphere { center: DVec3::new(0.0, 0.0, 0.5), radius: 0.5 }, Solid { color: DVec3::ONE }));
-    w.spawn((Plane { point: DVec3::ZERO, normal: DVec3::Z }, Solid { color: DVec3::ONE }));
+    w.spawn((
+        Sphere {
+            center: DVec3::new(0.0, 0.0, 0.5),
+            radius: 0.5,
+        },
+        Solid { color: DVec3::ONE },
+    ));
+    w.spawn((
+        Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        Solid { color: DVec3::ONE },
+    ));
     let mut s = small(41, 41);
     s.ambient = DVec3::ONE; // no lights: lighting is the ambient term, so only AO varies
-    s.occlusion = Some(Occlusion { samples: 25, radius: 1.0, method: SampleMethod::Uniform });
+    s.occlusion = Some(Occlusion {
+        samples: 25,
+        radius: 1.0,
+        method: SampleMethod::Uniform,
+    });
     let (film, counters) = render(w, s);
     // Floor right next to the ball (x = 0.55) is darker than floor far from it (x = 2.3).
     let near = film.get(20 + (0.55 * 41.0 / 6.0 + 0.5) as u32, 20).x;
     let far = film.get(20 + (2.3 * 41.0 / 6.0) as u32, 20).x;
     assert!(near < far, "near {near} far {far}");
     assert!(far <= 1.0 && near >= 0.5, "AO factor is 0.5 + AO/2");
-    assert_eq!(counters.occlusion_rays, 25 * 41 * 41, "25 rays per hit, every pixel hits");
+    assert_eq!(
+        counters.occlusion_rays,
+        25 * 41 * 41,
+        "25 rays per hit, every pixel hits"
+    );
 }
 
 #[test]
@@ -239,20 +477,47 @@ fn every_feature_at_once_has_no_nan_or_infinity() {
     assert!(c.reflection_rays > 0 && c.refraction_rays > 0 && c.occlusion_rays > 0);
     assert!(c.texture_lookups > 0 && c.light_samples > c.shadow_rays / 2);
     let plan = e.plan();
-    for stage in ["gather-spheres", "gather-planes", "gather-triangles", "gather-polygons", "gather-meshes", "gather-checker", "gather-images", "reduce-supersamples"] {
+    for stage in [
+        "gather-spheres",
+        "gather-planes",
+        "gather-triangles",
+        "gather-polygons",
+        "gather-meshes",
+        "gather-checker",
+        "gather-images",
+        "reduce-supersamples",
+    ] {
         assert!(plan.runs(stage), "{stage} runs");
     }
 }
 
 #[test]
 fn example_scenes_render_without_nan() {
-    for name in ["spheres.ron", "glass.ron", "occlusion.ron", "soft-shadows.ron", "triangles.ron", "polygon.ron", "textures.ron", "bunny.ron", "spot.ron"] {
+    for name in [
+        "spheres.ron",
+        "glass.ron",
+        "occlusion.ron",
+        "soft-shadows.ron",
+        "triangles.ron",
+        "polygon.ron",
+        "textures.ron",
+        "bunny.ron",
+        "spot.ron",
+    ] {
         let mut e = engine_with(&scene(name));
         e.settings_mut().width = 48;
         e.settings_mut().height = 36;
         e.settings_mut().output = None;
         let report = e.run().unwrap_or_else(|err| panic!("{name}: {err}"));
-        assert!(e.resources().get::<Film>().unwrap().pixels.iter().all(|p| p.is_finite()), "{name}");
+        assert!(
+            e.resources()
+                .get::<Film>()
+                .unwrap()
+                .pixels
+                .iter()
+                .all(|p| p.is_finite()),
+            "{name}"
+        );
         assert_eq!(report.counters.nonfinite_dropped, 0, "{name}");
     }
 }
@@ -264,16 +529,34 @@ fn plan_leaves_out_what_a_scene_does_not_use() {
         e.plan().entry("shade").unwrap().details.join("\n")
     };
     let bare = details("spheres-only.ron");
-    for off in ["soft shadows: off", "refraction: off", "occlusion: off", "textures: off", "reflection: off"] {
+    for off in [
+        "soft shadows: off",
+        "refraction: off",
+        "occlusion: off",
+        "textures: off",
+        "reflection: off",
+    ] {
         assert!(bare.contains(off), "spheres-only: `{off}` in\n{bare}");
     }
     let all = details("everything.ron");
-    for on in ["soft shadows: on", "refraction: on", "occlusion: on", "textures: on", "reflection: on"] {
+    for on in [
+        "soft shadows: on",
+        "refraction: on",
+        "occlusion: on",
+        "textures: on",
+        "reflection: on",
+    ] {
         assert!(all.contains(on), "everything: `{on}` in\n{all}");
     }
     let e = engine_with(&scene("spheres-only.ron"));
     let plan = e.plan();
-    for skipped in ["gather-checker", "gather-images", "gather-meshes", "build-bvh", "reduce-supersamples"] {
+    for skipped in [
+        "gather-checker",
+        "gather-images",
+        "gather-meshes",
+        "build-bvh",
+        "reduce-supersamples",
+    ] {
         assert!(!plan.runs(skipped), "spheres-only skips {skipped}");
     }
 }

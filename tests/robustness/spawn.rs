@@ -192,9 +192,6 @@ fn case_04_thin_gaps_stop_shadow_rays() {
 }
 
 #[test]
-#[ignore = "engine bug (docs/robustness.md, case 5): shade.rs tests shadow rays on (0, 1), so a \
-            light lying on a surface is shadowed by it for ~40% of points; fix: stop short of the \
-            light (t_max = 1 - 1e-9) in engine/engine/src/stages/shade.rs::light_sample"]
 fn case_05_shadow_ray_to_a_light_on_a_surface_is_not_blocked_by_it() {
     // The engine's lights are points or cubes, not geometry, so the catalog's "shadow ray hits
     // the light's own sphere" becomes: a light lying exactly on a surface (a lamp on the
@@ -240,7 +237,9 @@ fn case_05_shadow_ray_to_a_light_on_a_surface_is_not_blocked_by_it() {
             let hit = g.closest(&ray, f64::INFINITY).expect("floor");
             let s = g.surface(&ray, &hit);
             let origin = raystage_core::float::offset_ray_origin(s.p, s.p_error, s.n, light - s.p);
-            if g.occluded(&Ray::new(origin, light - origin), 1.0) {
+            // The same segment the shading stage tests.
+            let t_max = raystage_engine::stages::shade::SHADOW_T_MAX;
+            if g.occluded(&Ray::new(origin, light - origin), t_max) {
                 shadowed += 1;
             }
         }

@@ -10,7 +10,7 @@ use raystage_core::{RenderSettings, Validate};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::frame::{TILE_HEIGHT, TILE_WIDTH};
+use crate::frame::{CaptureBuffers, FrameCapture, TILE_HEIGHT, TILE_WIDTH};
 use crate::stage::{PlanInput, StageFn, TileFn};
 use crate::{
     ComponentRegistry, Counters, EngineError, Film, FrameContext, Phase, Plan, Plugin, Resources,
@@ -116,6 +116,7 @@ impl EngineBuilder {
             resources: Resources::default(),
             progress: None,
             source: SceneSource::default(),
+            modes: crate::frame::Modes::default(),
         }
     }
 }
@@ -179,6 +180,7 @@ pub struct Engine {
     resources: Resources,
     progress: Option<Progress>,
     source: SceneSource,
+    modes: crate::frame::Modes,
 }
 
 /// Where the scene came from: stages resolve relative paths (textures, meshes) against `dir`.
@@ -256,6 +258,17 @@ impl Engine {
         &self.resources
     }
 
+    /// Debugging and measuring switches for the next runs.
+    pub fn set_modes(&mut self, modes: crate::frame::Modes) {
+        self.modes = modes;
+    }
+
+    /// The current switches.
+    #[must_use]
+    pub fn modes(&self) -> crate::frame::Modes {
+        self.modes
+    }
+
     /// Reports tile progress during runs.
     pub fn set_progress(&mut self, progress: Option<Progress>) {
         self.progress = progress;
@@ -315,6 +328,7 @@ impl Engine {
                 world: &self.world,
                 settings: &self.settings,
                 registry: &self.registry,
+                force_all: self.modes.force_all,
             },
         )
     }
@@ -354,6 +368,10 @@ impl Engine {
         let runs = |i: usize| i <= last && plan.entries[i].run;
         self.resources = Resources::default();
         self.resources.insert(self.source.clone());
+        self.resources.insert(crate::film::ImageSize(
+            self.settings.width,
+            self.settings.height,
+        ));
         let mut times = Vec::new();
         let mut counters = Counters::default();
         let spp = self.settings.samples_per_pixel();
@@ -393,7 +411,10 @@ impl Engine {
             } else {
                 None
             };
-            let (film, tile_times, c) = self.run_tiles(&tile_stages, film_from);
+            let (film, tile_times, c, capture) = self.run_tiles(&tile_stages, film_from);
+            if let Some(capture) = capture {
+                self.resources.insert(capture);
+            }
             for (k, (i, _)) in tile_stages.iter().enumerate() {
                 times.push(StageTime {
                     stage: stages[*i].name,
@@ -434,6 +455,7 @@ impl Engine {
             world: &self.world,
             settings: &self.settings,
             resources: &mut self.resources,
+            force_all: self.modes.force_all,
         };
         f(&mut cx).map_err(|cause| EngineError::Stage {
             stage: stage.name,
@@ -450,13 +472,15 @@ impl Engine {
         &self,
         tile_stages: &[(usize, TileFn)],
         film_from: Option<FilmSource>,
-    ) -> (Option<Film>, Vec<Duration>, Counters) {
+    ) -> (Option<Film>, Vec<Duration>, Counters, Option<FrameCapture>) {
         let (w, h) = (self.settings.width, self.settings.height);
         let spp = self.settings.samples_per_pixel();
+        let modes = self.modes;
         let frame = FrameContext {
             settings: &self.settings,
             resources: &self.resources,
             spp,
+            modes,
         };
         let mut film = Film::new(w, h);
         let bands = h.div_ceil(TILE_HEIGHT) as u64;
@@ -464,15 +488,20 @@ impl Engine {
         let progress = self.progress.clone();
         let band_len = (w * TILE_HEIGHT) as usize;
         let n = tile_stages.len();
-        let (times, counters) = film
+        let results: Vec<(Vec<Duration>, Counters, Option<CaptureBuffers>)> = film
             .pixels
             .par_chunks_mut(band_len.max(1))
             .enumerate()
             .map(|(band, out)| {
                 let mut tile = Tile::new(w, spp);
+                if modes.capture {
+                    tile.capture = Some(Box::default());
+                }
+                let mut band_capture = modes.capture.then(CaptureBuffers::default);
                 let mut times = vec![Duration::ZERO; n];
                 let y0 = band as u32 * TILE_HEIGHT;
                 let th = TILE_HEIGHT.min(h - y0);
+                let band_pixels = (w * th) as usize;
                 let mut x0 = 0;
                 while x0 < w {
                     let tw = TILE_WIDTH.min(w - x0);
@@ -487,12 +516,36 @@ impl Engine {
                         Some(FilmSource::Samples) => &tile.samples,
                         None => &tile.pixels,
                     };
+                    let at = |i: usize| {
+                        let (x, y) = tile.pixel_xy(i);
+                        ((y - y0) * w + x) as usize
+                    };
                     if film_from.is_some() {
                         debug_assert_eq!(src.len(), tile.pixel_count());
                         for (i, c) in src.iter().enumerate() {
-                            let (x, y) = tile.pixel_xy(i);
-                            out[((y - y0) * w + x) as usize] = *c;
+                            out[at(i)] = *c;
                         }
+                    }
+                    if let (Some(band), Some(t)) = (&mut band_capture, &tile.capture) {
+                        scatter(&mut band.depth, &t.depth, band_pixels, f32::INFINITY, at);
+                        scatter(&mut band.normal, &t.normal, band_pixels, [0.0; 3], at);
+                        scatter(&mut band.object, &t.object, band_pixels, -1, at);
+                        scatter(&mut band.direct, &t.direct, band_pixels, [0.0; 3], at);
+                        scatter(
+                            &mut band.light_samples,
+                            &t.light_samples,
+                            band_pixels,
+                            0,
+                            at,
+                        );
+                        scatter(
+                            &mut band.reflection_depth,
+                            &t.reflection_depth,
+                            band_pixels,
+                            0,
+                            at,
+                        );
+                        scatter(&mut band.variance, &t.variance, band_pixels, 0.0, at);
                     }
                     x0 += tw;
                 }
@@ -500,19 +553,52 @@ impl Engine {
                 if let Some(p) = &progress {
                     p(d, bands);
                 }
-                (times, tile.counters)
+                (times, tile.counters, band_capture)
             })
-            .reduce(
-                || (vec![Duration::ZERO; n], Counters::default()),
-                |(mut ta, mut ca), (tb, cb)| {
-                    for (a, b) in ta.iter_mut().zip(tb) {
-                        *a += b;
-                    }
-                    ca.add(&cb);
-                    (ta, ca)
-                },
-            );
-        (film_from.map(|_| film), times, counters)
+            .collect();
+        let mut times = vec![Duration::ZERO; n];
+        let mut counters = Counters::default();
+        let mut capture = modes.capture.then(|| FrameCapture {
+            width: w,
+            height: h,
+            ..FrameCapture::default()
+        });
+        for (tb, cb, band) in results {
+            for (a, b) in times.iter_mut().zip(tb) {
+                *a += b;
+            }
+            counters.add(&cb);
+            if let (Some(frame), Some(band)) = (&mut capture, band) {
+                let b = &mut frame.buffers;
+                b.depth.extend(band.depth);
+                b.normal.extend(band.normal);
+                b.object.extend(band.object);
+                b.direct.extend(band.direct);
+                b.light_samples.extend(band.light_samples);
+                b.reflection_depth.extend(band.reflection_depth);
+                b.variance.extend(band.variance);
+            }
+        }
+        (film_from.map(|_| film), times, counters, capture)
+    }
+}
+
+/// Copies a tile's per-pixel buffer into its band's, allocating the band's on first use.
+fn scatter<T: Copy>(
+    band: &mut Vec<T>,
+    tile: &[T],
+    len: usize,
+    empty: T,
+    at: impl Fn(usize) -> usize,
+) {
+    if tile.is_empty() {
+        return;
+    }
+    if band.is_empty() {
+        band.resize(len, empty);
+    }
+    for (i, v) in tile.iter().enumerate() {
+        band[at(i)] = *v;
     }
 }
 

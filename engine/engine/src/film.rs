@@ -30,3 +30,8 @@ impl Film {
         self.pixels[y as usize * self.width as usize + x as usize]
     }
 }
+
+/// Image size of the current run, `(width, height)`: present in resources during every run,
+/// for dumps that need it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ImageSize(pub u32, pub u32);

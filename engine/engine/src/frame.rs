@@ -18,6 +18,64 @@ pub struct FrameContext<'a> {
     pub resources: &'a Resources,
     /// Samples per pixel.
     pub spp: u32,
+    /// How the engine runs: statistics, capture, forced stages.
+    pub modes: Modes,
+}
+
+/// Engine-wide switches for debugging and measuring (never part of a scene).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Modes {
+    /// Count BVH nodes and primitive tests (slower: counted traversal).
+    pub detailed_stats: bool,
+    /// Keep per-pixel debug buffers for dumps ([`FrameCapture`]).
+    pub capture: bool,
+    /// Run every stage and every path inside stages even where the scene does not need them
+    /// (the baseline that "leave out what a scene does not need" is measured against). The
+    /// image is the same; only the work differs.
+    pub force_all: bool,
+}
+
+/// Per-pixel debug data, filled by the stages that run (first sample of each pixel for
+/// geometry; all samples for counts).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CaptureBuffers {
+    /// Distance to the first hit (`t * |d|`), `f32::INFINITY` for a miss (cast).
+    pub depth: Vec<f32>,
+    /// Geometric normal of the first hit, zero for a miss (cast).
+    pub normal: Vec<[f32; 3]>,
+    /// Object id of the first hit, -1 for a miss (cast).
+    pub object: Vec<i32>,
+    /// Lighting term of the first sample's primary hit (shade).
+    pub direct: Vec<[f32; 3]>,
+    /// Light samples taken for the pixel, all samples and bounces (shade).
+    pub light_samples: Vec<u32>,
+    /// Deepest reflection/refraction bounce reached (shade).
+    pub reflection_depth: Vec<u8>,
+    /// Mean over channels of the sample variance of the pixel (resolve).
+    pub variance: Vec<f32>,
+}
+
+impl CaptureBuffers {
+    fn clear(&mut self) {
+        self.depth.clear();
+        self.normal.clear();
+        self.object.clear();
+        self.direct.clear();
+        self.light_samples.clear();
+        self.reflection_depth.clear();
+        self.variance.clear();
+    }
+}
+
+/// The full-frame [`CaptureBuffers`] after a run with [`Modes::capture`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameCapture {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Buffers in raster order; a buffer is empty when its stage did not run.
+    pub buffers: CaptureBuffers,
 }
 
 /// A rectangle of the image and its buffers. Sample `s` of the tile's pixel `i` (row-major
@@ -47,6 +105,8 @@ pub struct Tile {
     pub pixels: Vec<Rgb>,
     /// Work counters.
     pub counters: Counters,
+    /// Debug buffers, present only in capture mode.
+    pub capture: Option<Box<CaptureBuffers>>,
 }
 
 impl Tile {
@@ -66,6 +126,7 @@ impl Tile {
             valid: Vec::new(),
             pixels: Vec::new(),
             counters: Counters::default(),
+            capture: None,
         }
     }
 
@@ -80,6 +141,9 @@ impl Tile {
         self.samples.clear();
         self.valid.clear();
         self.pixels.clear();
+        if let Some(c) = &mut self.capture {
+            c.clear();
+        }
     }
 
     /// Number of pixels.

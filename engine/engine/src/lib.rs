@@ -8,6 +8,7 @@
 //!   parallel, on tile-local buffers.
 //! - Scenes load from RON ([`scene_file`]) into a `World` plus [`RenderSettings`].
 
+pub mod dump;
 pub mod engine;
 pub mod error;
 pub mod film;
@@ -28,7 +29,7 @@ pub mod tables;
 pub use engine::{Engine, EngineBuilder, RunReport, SceneSource};
 pub use error::{EngineError, SceneError, StageError};
 pub use film::Film;
-pub use frame::{FrameContext, Tile};
+pub use frame::{CaptureBuffers, FrameCapture, FrameContext, Modes, Tile};
 pub use geometry::{SceneGeometry, SceneHit, TopLevelSummary};
 pub use phase::Phase;
 pub use plan::{Plan, PlanEntry};

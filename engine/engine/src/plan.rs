@@ -130,6 +130,8 @@ fn check(
             };
             if n >= *min {
                 Ok(format!("{n} {tag} entities{list}"))
+            } else if input.force_all {
+                Ok(format!("{n} {tag} entities{list}: forced on"))
             } else {
                 Err(format!("{n} {tag} entities{list}, fewer than {min}: {why}"))
             }

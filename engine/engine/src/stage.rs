@@ -13,6 +13,8 @@ pub struct StageContext<'a> {
     pub settings: &'a RenderSettings,
     /// Everything earlier stages wrote.
     pub resources: &'a mut Resources,
+    /// [`crate::frame::Modes::force_all`]: do the work even where it changes nothing.
+    pub force_all: bool,
 }
 
 /// A world stage: runs once per frame.
@@ -43,6 +45,9 @@ pub struct PlanInput<'a> {
     pub settings: &'a RenderSettings,
     /// Registered components (for tag counts).
     pub registry: &'a crate::ComponentRegistry,
+    /// [`crate::frame::Modes::force_all`]: tag and condition needs count as met where they
+    /// only decide whether work is worth doing.
+    pub force_all: bool,
 }
 
 /// A precondition of a stage. When one is not met the stage is skipped and the plan says why.
@@ -127,6 +132,8 @@ pub struct Stage {
     pub run: StageFn,
     /// Lists the work inside the stage that this scene switches on or off.
     pub details: Option<fn(&PlanInput<'_>) -> Vec<String>>,
+    /// Writes what the stage produced for a person to look at (`raystage stage --dump`).
+    pub dump: Option<crate::dump::DumpFn>,
 }
 
 impl Stage {
@@ -160,6 +167,7 @@ impl Stage {
             writes: Vec::new(),
             run,
             details: None,
+            dump: None,
         }
     }
 
@@ -181,6 +189,13 @@ impl Stage {
     #[must_use]
     pub fn details(mut self, f: fn(&PlanInput<'_>) -> Vec<String>) -> Self {
         self.details = Some(f);
+        self
+    }
+
+    /// Sets the function that writes the stage's dump.
+    #[must_use]
+    pub fn dump(mut self, f: crate::dump::DumpFn) -> Self {
+        self.dump = Some(f);
         self
     }
 

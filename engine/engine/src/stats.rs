@@ -21,6 +21,12 @@ pub struct Counters {
     pub texture_lookups: u64,
     /// Samples whose colour was NaN or infinite and was dropped from the pixel mean.
     pub nonfinite_dropped: u64,
+    /// BVH nodes visited (counted only with detailed statistics).
+    pub bvh_nodes_visited: u64,
+    /// Primitive intersection tests (counted only with detailed statistics).
+    pub primitive_tests: u64,
+    /// Reflection/refraction rays not cast because the sample's ray budget was spent.
+    pub budget_cut: u64,
 }
 
 impl Counters {
@@ -34,6 +40,9 @@ impl Counters {
         self.light_samples += other.light_samples;
         self.texture_lookups += other.texture_lookups;
         self.nonfinite_dropped += other.nonfinite_dropped;
+        self.bvh_nodes_visited += other.bvh_nodes_visited;
+        self.primitive_tests += other.primitive_tests;
+        self.budget_cut += other.budget_cut;
     }
 
     /// All rays cast, of every kind.

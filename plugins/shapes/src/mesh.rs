@@ -350,9 +350,59 @@ impl Plugin for MeshPlugin {
                 .about("load each OBJ once, build its BVH (bottom level), place instances")
                 .needs(Need::entities::<Mesh>("Mesh"))
                 .needs(Need::Resource("scene-tables"))
+                .dump(dump)
                 .writes(&["shape-table:mesh", "mesh-bvh"]),
         );
     }
+}
+
+/// Dump of `gather-meshes`: each mesh's BVH statistics and the traversal heat map.
+fn dump(
+    resources: &raystage_engine::Resources,
+    dir: &std::path::Path,
+) -> Result<Vec<PathBuf>, String> {
+    use std::fmt::Write as _;
+    let mut out = Vec::new();
+    if let Some(stats) = resources.get::<MeshStats>() {
+        let mut text = String::new();
+        for (path, tris, s, secs) in &stats.meshes {
+            let _ = writeln!(text, "mesh {}", path.display());
+            let _ = writeln!(
+                text,
+                "  triangles {tris} (skipped as invalid: {})",
+                s.skipped_triangles
+            );
+            let _ = writeln!(text, "  build {:.3} ms", secs * 1e3);
+            let _ = writeln!(
+                text,
+                "  nodes {} leaves {} max depth {}",
+                s.nodes, s.leaves, s.max_depth
+            );
+            let _ = writeln!(text, "  SAH cost {:.3}", s.sah_cost);
+            let _ = writeln!(
+                text,
+                "  bytes {} ({:.1} per triangle)",
+                s.bytes_total, s.bytes_per_triangle
+            );
+            let sizes: Vec<String> = s
+                .leaf_size_histogram
+                .iter()
+                .enumerate()
+                .filter(|(_, n)| **n > 0)
+                .map(|(k, n)| format!("{k}:{n}"))
+                .collect();
+            let _ = writeln!(text, "  leaf sizes (triangles:leaves) {}", sizes.join(" "));
+        }
+        let p = dir.join("mesh-bvh.txt");
+        std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        out.push(p);
+    }
+    if let Some(size) = resources.get::<raystage_engine::film::ImageSize>() {
+        out.extend(raystage_engine::dump::traversal_heat_map(
+            resources, dir, size.0, size.1,
+        )?);
+    }
+    Ok(out)
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {

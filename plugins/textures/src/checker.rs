@@ -3,8 +3,9 @@
 use raystage_core::validate::{check_color, check_positive};
 use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
 use raystage_engine::tables::TextureBinding;
-use raystage_engine::{TEXTURE_LOOKUP, 
+use raystage_engine::{
     EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+    TEXTURE_LOOKUP,
 };
 use serde::{Deserialize, Serialize};
 

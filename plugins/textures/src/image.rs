@@ -13,8 +13,9 @@ use std::sync::Arc;
 use raystage_core::validate::check_positive;
 use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
 use raystage_engine::tables::TextureBinding;
-use raystage_engine::{TEXTURE_LOOKUP, 
+use raystage_engine::{
     EngineBuilder, Need, Phase, Plugin, SceneSource, SceneTables, Stage, StageContext, StageError,
+    TEXTURE_LOOKUP,
 };
 use serde::{Deserialize, Serialize};
 
@@ -92,8 +93,26 @@ impl ImageData {
         if let [b'P', b'2' | b'3' | b'5' | b'6', ..] = bytes {
             return decode_pnm(bytes);
         }
-        let img = image::load_from_memory(bytes)
+        // Bound the decoder's memory before it allocates: a 100-byte PNG can claim a
+        // gigapixel canvas (found by fuzzing).
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
             .map_err(|e| format!("not a readable image (PPM, PNG or JPEG): {e}"))?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_SIDE);
+        limits.max_image_height = Some(MAX_SIDE);
+        limits.max_alloc = Some(MAX_DECODE_BYTES);
+        reader.limits(limits);
+        let img = reader
+            .decode()
+            .map_err(|e| format!("not a readable image (PPM, PNG or JPEG): {e}"))?;
+        if u64::from(img.width()) * u64::from(img.height()) > MAX_TEXELS {
+            return Err(format!(
+                "image is {}x{}; textures may have at most {MAX_TEXELS} texels",
+                img.width(),
+                img.height()
+            ));
+        }
         let (w, h) = (img.width() as usize, img.height() as usize);
         let color = img.color();
         let texels = if color.bytes_per_pixel() / color.channel_count() > 1 {
@@ -154,6 +173,13 @@ impl ImageData {
 
 /// PPM (P3 plain, P6 raw) and PGM (P2, P5), any maxval 1..=65535; raw samples above 255 are
 /// two bytes, big-endian (netpbm).
+/// Largest texture side in pixels.
+pub const MAX_SIDE: u32 = 16384;
+/// Most texels in one texture (24 bytes each once decoded: 1.5 GiB at the limit).
+pub const MAX_TEXELS: u64 = 1 << 26;
+/// Most bytes the image decoder may allocate.
+pub const MAX_DECODE_BYTES: u64 = 512 << 20;
+
 fn decode_pnm(bytes: &[u8]) -> Result<ImageData, String> {
     let mut r = PnmReader { bytes, pos: 2 };
     let (plain, channels) = match bytes[1] {
@@ -175,6 +201,11 @@ fn decode_pnm(bytes: &[u8]) -> Result<ImageData, String> {
         .checked_mul(height)
         .and_then(|n| n.checked_mul(channels))
         .ok_or_else(|| format!("PPM size {width} x {height} is too large"))?;
+    if (width as u64) * (height as u64) > MAX_TEXELS {
+        return Err(format!(
+            "image is {width}x{height}; textures may have at most {MAX_TEXELS} texels"
+        ));
+    }
     let sample_bytes = if maxval > 255 { 2 } else { 1 };
     // Check the data is there before allocating for it: a header may claim any size.
     let rest = bytes.len().saturating_sub(r.pos);

@@ -39,6 +39,29 @@ enum Command {
         /// No progress bar and no summary.
         #[arg(short, long)]
         quiet: bool,
+        /// Detailed counters (BVH nodes visited, primitive tests: slower traversal).
+        #[arg(long)]
+        stats: bool,
+        /// Write the run's timings and counters as JSON to this file (`-` for stdout).
+        #[arg(long, value_name = "FILE")]
+        stats_json: Option<PathBuf>,
+        /// Run every stage and path even where the scene does not need it (same image, more
+        /// work: the baseline for measuring what leaving work out saves).
+        #[arg(long)]
+        force_all: bool,
+    },
+    /// Run the plan up to and including STAGE and dump what it produced.
+    Stage {
+        /// Stage name (`raystage stages` lists them).
+        name: String,
+        /// Scene file.
+        scene: PathBuf,
+        /// Directory for the dump (images, statistics, the world as RON).
+        #[arg(long)]
+        dump: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Show which stages run for a scene, and why the others are skipped.
     Plan {
@@ -83,7 +106,47 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             seed,
             quiet,
-        } => render(&scene, output, threads, seed, quiet),
+            stats,
+            stats_json,
+            force_all,
+        } => {
+            let opts = RenderOptions {
+                threads,
+                seed,
+                quiet,
+                stats,
+                stats_json,
+                force_all,
+            };
+            render(&scene, output, &opts)
+        }
+        Command::Stage {
+            name,
+            scene,
+            dump,
+            threads,
+        } => {
+            let mut e = engine();
+            load_scene(&mut e, &scene)?;
+            e.settings_mut().output = None;
+            e.set_modes(raystage_engine::Modes {
+                capture: true,
+                ..Default::default()
+            });
+            let pool = pool(threads)?;
+            let report = pool.install(|| e.run_until(&name))?;
+            let files =
+                raystage_engine::dump::dump_stage(&e, &name, &dump).map_err(anyhow::Error::msg)?;
+            println!(
+                "ran {} stages up to `{name}` in {:.3} s",
+                report.stage_times.len(),
+                report.wall_seconds
+            );
+            for f in files {
+                println!("  {}", f.display());
+            }
+            Ok(())
+        }
         Command::Plan { scene, json } => {
             let mut e = engine();
             load_scene(&mut e, &scene)?;
@@ -142,13 +205,26 @@ fn set_output(e: &mut Engine, scene: &Path, output: Option<PathBuf>) -> Result<P
     Ok(out)
 }
 
-fn render(
-    scene: &Path,
-    output: Option<PathBuf>,
+struct RenderOptions {
     threads: Option<usize>,
     seed: Option<u64>,
     quiet: bool,
-) -> Result<()> {
+    stats: bool,
+    stats_json: Option<PathBuf>,
+    force_all: bool,
+}
+
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        builder = builder.num_threads(n);
+    }
+    builder.build().context("cannot start worker threads")
+}
+
+fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()> {
+    let (threads, seed, quiet) = (o.threads, o.seed, o.quiet);
     let mut e = engine();
     let loaded = load_scene(&mut e, scene)?;
     if !quiet {
@@ -197,18 +273,27 @@ fn render(
         );
         anyhow::bail!("{}: nothing to render: {why}", scene.display());
     }
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        anyhow::ensure!(n >= 1, "--threads must be at least 1");
-        builder = builder.num_threads(n);
-    }
-    let pool = builder.build().context("cannot start worker threads")?;
+    e.set_modes(raystage_engine::Modes {
+        detailed_stats: o.stats,
+        force_all: o.force_all,
+        capture: false,
+    });
+    let pool = pool(threads)?;
     let report = pool.install(|| e.run())?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
     if !quiet {
-        print_summary(&report, &out, pool.current_num_threads());
+        print_summary(&report, &out, pool.current_num_threads(), o.stats);
+    }
+    if let Some(path) = &o.stats_json {
+        let json = serde_json::to_string_pretty(&report)?;
+        if path.as_os_str() == "-" {
+            println!("{json}");
+        } else {
+            std::fs::write(path, json)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
     }
     if let Some(log) = &loaded.log_file {
         // The original appended these two facts to its `output:` log.
@@ -231,7 +316,7 @@ fn render(
     Ok(())
 }
 
-fn print_summary(r: &RunReport, out: &Path, threads: usize) {
+fn print_summary(r: &RunReport, out: &Path, threads: usize, detailed: bool) {
     let c = &r.counters;
     println!("wrote {}", out.display());
     println!(
@@ -247,8 +332,15 @@ fn print_summary(r: &RunReport, out: &Path, threads: usize) {
         c.refraction_rays,
         c.occlusion_rays
     );
-    if c.nonfinite_dropped > 0 {
-        println!("dropped {} non-finite samples", c.nonfinite_dropped);
+    println!(
+        "light samples {}, texture lookups {}, non-finite samples dropped {}",
+        c.light_samples, c.texture_lookups, c.nonfinite_dropped
+    );
+    if detailed {
+        println!(
+            "closest-hit queries: BVH nodes visited {}, primitive tests {}",
+            c.bvh_nodes_visited, c.primitive_tests
+        );
     }
     println!("wall time {:.3} s", r.wall_seconds);
     for t in &r.stage_times {

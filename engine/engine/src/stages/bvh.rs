@@ -18,6 +18,7 @@ pub fn stage() -> Stage {
             min: MIN_PRIMITIVES,
             why: "a linear scan is faster than a BVH",
         })
+        .dump(crate::dump::dump_top_level)
         .writes(&["top-level-bvh"])
 }
 

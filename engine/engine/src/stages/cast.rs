@@ -9,6 +9,7 @@ pub fn stage() -> Stage {
         .about("closest hit of each camera ray")
         .needs(Need::Resource("camera-rays"))
         .needs(Need::Resource("scene-geometry"))
+        .dump(crate::dump::dump_cast)
         .writes(&["primary-hits"])
 }
 
@@ -17,6 +18,38 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         .resources
         .get::<SceneGeometry>()
         .expect("planned after link");
-    tile.hits
-        .extend(tile.rays.iter().map(|r| geometry.closest(r, f64::INFINITY)));
+    if frame.modes.detailed_stats {
+        let mut cost = raystage_core::TraversalCost::default();
+        let hits = tile
+            .rays
+            .iter()
+            .map(|r| geometry.closest_counted(r, f64::INFINITY, &mut cost));
+        tile.hits.extend(hits);
+        tile.counters.bvh_nodes_visited += cost.bvh_nodes;
+        tile.counters.primitive_tests += cost.primitives;
+    } else {
+        tile.hits
+            .extend(tile.rays.iter().map(|r| geometry.closest(r, f64::INFINITY)));
+    }
+    let pixels = tile.pixel_count();
+    if let Some(c) = &mut tile.capture {
+        // The first sample of each pixel stands for the pixel in the debug images.
+        for i in 0..pixels {
+            let k = i * frame.spp as usize;
+            let ray = &tile.rays[k];
+            match &tile.hits[k] {
+                Some(h) => {
+                    let s = geometry.surface(ray, h);
+                    c.depth.push((h.hit.t * ray.dir.length()) as f32);
+                    c.normal.push(s.n.as_vec3().to_array());
+                    c.object.push(h.object as i32);
+                }
+                None => {
+                    c.depth.push(f32::INFINITY);
+                    c.normal.push([0.0; 3]);
+                    c.object.push(-1);
+                }
+            }
+        }
+    }
 }

@@ -23,7 +23,18 @@ pub fn stage() -> Stage {
         .writes(&["scene-geometry", "materials"])
 }
 
+/// A constant colour evaluated per hit: only used when every stage is forced on, to measure
+/// what folding constants into materials saves.
+struct Constant(raystage_core::Rgb);
+
+impl raystage_core::Texture for Constant {
+    fn eval(&self, _: &raystage_core::SurfaceHit) -> raystage_core::Rgb {
+        self.0
+    }
+}
+
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    let force_textures = cx.force_all;
     let mut tables = cx
         .resources
         .remove::<SceneTables>()
@@ -34,9 +45,12 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
         if let Ok(s) = cx.world.get::<&Surface>(e) {
             m.surface = *s;
         }
-        match tables.texture_of.get(&e) {
-            Some(TextureBinding::Constant(c)) => m.color = *c,
-            Some(TextureBinding::Slot(t)) => m.texture = Some(*t),
+        match tables.texture_of.get(&e).copied() {
+            Some(TextureBinding::Constant(c)) if force_textures => {
+                m.texture = Some(tables.add_texture(Box::new(Constant(c))));
+            }
+            Some(TextureBinding::Constant(c)) => m.color = c,
+            Some(TextureBinding::Slot(t)) => m.texture = Some(t),
             None => {}
         }
     }

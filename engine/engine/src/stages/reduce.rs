@@ -13,10 +13,12 @@ pub fn stage() -> Stage {
         .needs(Need::Condition {
             what: "more than one sample per pixel",
             check: |p| match p.settings.samples_per_pixel() {
+                1 if p.force_all => Ok("1 sample per pixel: forced on".into()),
                 1 => Err("1 sample per pixel: the samples are the pixels".into()),
                 n => Ok(format!("{n} samples per pixel")),
             },
         })
+        .dump(crate::dump::dump_reduce)
         .writes(&["pixel-colors"])
 }
 
@@ -30,7 +32,22 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
                 n += 1;
             }
         }
-        tile.pixels
-            .push(if n > 0 { sum / f64::from(n) } else { Rgb::ZERO });
+        let mean = if n > 0 { sum / f64::from(n) } else { Rgb::ZERO };
+        tile.pixels.push(mean);
+        if let Some(c) = &mut tile.capture {
+            let mut var = Rgb::ZERO;
+            for s in i * spp..(i + 1) * spp {
+                if tile.valid[s] {
+                    let d = tile.samples[s] - mean;
+                    var += d * d;
+                }
+            }
+            let var = if n > 1 {
+                var / f64::from(n - 1)
+            } else {
+                Rgb::ZERO
+            };
+            c.variance.push(((var.x + var.y + var.z) / 3.0) as f32);
+        }
     }
 }

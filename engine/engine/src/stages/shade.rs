@@ -24,6 +24,7 @@ pub fn stage() -> Stage {
         .about("legacy shading: sky, Lambert with shadows, reflection, refraction, occlusion")
         .needs(Need::Resource("primary-hits"))
         .needs(Need::Resource("materials"))
+        .dump(crate::dump::dump_shade)
         .writes(&["sample-radiance"])
         .details(details)
 }
@@ -41,6 +42,9 @@ pub struct Features {
     pub reflection: bool,
     /// Lights to sample.
     pub lights: bool,
+    /// Forced: 15 light samples even where one is exact (the soft-shadow path, for
+    /// measuring what leaving it out saves).
+    pub forced_light_samples: bool,
 }
 
 impl Features {
@@ -57,7 +61,15 @@ impl Features {
             refraction: depth && surfaces.iter().any(|s| s.opacity > 0.0),
             reflection: depth && surfaces.iter().any(|s| s.reflection > 0.0),
             lights: !lights.is_empty(),
+            forced_light_samples: false,
         }
+    }
+
+    fn forced(mut self, settings: &raystage_core::RenderSettings) -> Self {
+        self.forced_light_samples = !self.soft_shadows;
+        self.refraction = settings.recursion > 0;
+        self.reflection = settings.recursion > 0;
+        self
     }
 }
 
@@ -135,30 +147,46 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let shading = r.get::<Shading>().expect("planned after link");
     let lights = r.get::<Lights>().map_or(&[][..], |l| &l.0);
     let surfaces: Vec<Surface> = shading.materials.iter().map(|m| m.surface).collect();
-    let features = Features::decide(frame.settings, lights, &surfaces);
+    let mut features = Features::decide(frame.settings, lights, &surfaces);
+    if frame.modes.force_all {
+        features = features.forced(frame.settings);
+    }
     let shader = Shader {
         geometry,
         shading,
         lights,
         features,
         settings: frame.settings,
+        detailed: frame.modes.detailed_stats,
     };
     let spp = frame.spp;
+    let recursion = frame.settings.recursion;
     let mut counters = Counters::default();
+    let capture = tile.capture.is_some();
     for i in 0..tile.pixel_count() {
         let pixel = tile.global_pixel(i);
+        let samples_before = counters.light_samples;
+        let (mut deepest, mut direct) = (0u32, Rgb::ZERO);
         for s in 0..spp {
             let k = i * spp as usize + s as usize;
             let mut state = SampleState {
                 rng: SampleStream::new(frame.settings.seed, pixel, s).at_dimension(2),
                 occlusion_calls: 0,
                 counters: &mut counters,
+                deepest: 0,
+                direct: None,
+                want_direct: capture && s == 0,
+                rays_left: RAY_BUDGET,
             };
             let ray = tile.rays[k];
             let c = match &tile.hits[k] {
                 None => sky(&ray),
-                Some(hit) => shader.shade_hit(&ray, hit, frame.settings.recursion, &mut state),
+                Some(hit) => shader.shade_hit(&ray, hit, recursion, &mut state),
             };
+            deepest = deepest.max(state.deepest);
+            if let Some(d) = state.direct {
+                direct = d;
+            }
             let ok = c.is_finite();
             if !ok {
                 counters.nonfinite_dropped += 1;
@@ -166,9 +194,24 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
             tile.samples.push(if ok { c } else { Rgb::ZERO });
             tile.valid.push(ok);
         }
+        if let Some(c) = &mut tile.capture {
+            c.light_samples
+                .push((counters.light_samples - samples_before) as u32);
+            c.reflection_depth.push(deepest.min(255) as u8);
+            c.direct.push(direct.as_vec3().to_array());
+        }
     }
     tile.counters.add(&counters);
 }
+
+/// Shadow rays test `0 < t < 1 - 2^-30` of the segment to the light (pbrt's shadow epsilon,
+/// relative): a light lying exactly on a surface is not shadowed by that surface.
+pub const SHADOW_T_MAX: f64 = 1.0 - 1.0 / (1u64 << 30) as f64;
+
+/// Secondary rays one camera sample may spawn. A surface that both reflects and transmits
+/// doubles the rays per bounce; at recursion 1000 that would never finish. Past the budget,
+/// bounces stop (counted in `Counters::budget_cut`).
+pub const RAY_BUDGET: u32 = 1 << 16;
 
 /// The legacy sky: `(1 - d.z, 1 - d.z, 1)` from the un-normalised direction.
 #[inline]
@@ -182,6 +225,26 @@ struct SampleState<'a> {
     rng: SampleStream,
     occlusion_calls: u32,
     counters: &'a mut Counters,
+    /// Deepest bounce reached (0: the camera ray's hit).
+    deepest: u32,
+    /// Lighting term of the primary hit, when `want_direct`.
+    direct: Option<Rgb>,
+    want_direct: bool,
+    /// Secondary rays left for this sample ([`RAY_BUDGET`]).
+    rays_left: u32,
+}
+
+impl SampleState<'_> {
+    /// Takes one secondary ray from the budget; false (and counted) when none is left.
+    #[inline]
+    fn take_ray(&mut self) -> bool {
+        if self.rays_left == 0 {
+            self.counters.budget_cut += 1;
+            return false;
+        }
+        self.rays_left -= 1;
+        true
+    }
 }
 
 struct Shader<'a> {
@@ -190,6 +253,7 @@ struct Shader<'a> {
     lights: &'a [Light],
     features: Features,
     settings: &'a raystage_core::RenderSettings,
+    detailed: bool,
 }
 
 /// A ray leaving `s` along `dir`, offset by the hit's error bound so it cannot re-hit it.
@@ -200,7 +264,16 @@ fn spawn(s: &SurfaceHit, dir: DVec3) -> Ray {
 
 impl Shader<'_> {
     fn cast(&self, ray: &Ray, depth: u32, st: &mut SampleState<'_>) -> Rgb {
-        match self.geometry.closest(ray, f64::INFINITY) {
+        let hit = if self.detailed {
+            let mut cost = raystage_core::TraversalCost::default();
+            let h = self.geometry.closest_counted(ray, f64::INFINITY, &mut cost);
+            st.counters.bvh_nodes_visited += cost.bvh_nodes;
+            st.counters.primitive_tests += cost.primitives;
+            h
+        } else {
+            self.geometry.closest(ray, f64::INFINITY)
+        };
+        match hit {
             None => sky(ray),
             Some(hit) => self.shade_hit(ray, &hit, depth, st),
         }
@@ -209,6 +282,7 @@ impl Shader<'_> {
     fn shade_hit(&self, ray: &Ray, hit: &SceneHit, depth: u32, st: &mut SampleState<'_>) -> Rgb {
         let s = self.geometry.surface(ray, hit);
         let m = &self.shading.materials[hit.object as usize];
+        st.deepest = st.deepest.max(self.settings.recursion - depth);
         let surface = &m.surface;
         let d = ray.dir;
         let mut col = Rgb::ZERO;
@@ -225,14 +299,17 @@ impl Shader<'_> {
             } else {
                 self.lighting(&s, d, st)
             };
+            if st.want_direct && depth == self.settings.recursion {
+                st.direct = Some(l);
+            }
             col = c * l;
         }
-        if depth > 0 && surface.reflection > 0.0 {
+        if depth > 0 && surface.reflection > 0.0 && st.take_ray() {
             let r = d - 2.0 * d.dot(s.n) * s.n;
             st.counters.reflection_rays += 1;
             col += self.cast(&spawn(&s, r), depth - 1, st) * (surface.reflection * 0.75);
         }
-        if depth > 0 && self.features.refraction && surface.opacity > 0.0 {
+        if depth > 0 && self.features.refraction && surface.opacity > 0.0 && st.take_ray() {
             let t =
                 refract(d, s.n, surface.refraction).unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
             st.counters.refraction_rays += 1;
@@ -249,7 +326,11 @@ impl Shader<'_> {
         let mut b = self.settings.ambient;
         let soft = self.features.soft_shadows;
         for light in self.lights {
-            let n0 = if soft { 15 } else { 1 };
+            let n0 = if soft || self.features.forced_light_samples {
+                15
+            } else {
+                1
+            };
             let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, 0.0f64);
             for _ in 0..n0 {
                 let v = self.light_sample(s, d, light, soft, st);
@@ -298,7 +379,7 @@ impl Shader<'_> {
         st.counters.shadow_rays += 1;
         if self
             .geometry
-            .occluded(&Ray::new(origin, target - origin), 1.0)
+            .occluded(&Ray::new(origin, target - origin), SHADOW_T_MAX)
         {
             0.0
         } else {
