@@ -91,7 +91,8 @@ pub(crate) const TRAV_COST: f64 = 1.0;
 pub(crate) const MAX_LEAF: usize = 4;
 
 impl TriangleBvh {
-    /// Builds a BVH8 (a binary binned-SAH tree, collapsed) by binned SAH over `triangles` (indices into `positions`).
+    /// Builds a BVH8 (a binary binned-SAH tree collapsed to 8-wide nodes, leaves of
+    /// one 4-triangle block) over `triangles` (indices into `positions`).
     ///
     /// Triangles with an out-of-range index, a coordinate that is not finite or
     /// not below 1.844e18 in magnitude, or zero area are skipped (they can never
