@@ -73,6 +73,23 @@ enum Command {
     },
     /// List every registered stage: phase, plugin, needs, writes.
     Stages,
+    /// Cast the rays of a ray file against a mesh's BVH: build time, BVH bytes per triangle,
+    /// Mrays/s (file formats: see tools/reftools/raybench.py in the shared tools).
+    BenchRays {
+        /// OBJ mesh (faces triangulated as fans, numbered in file order).
+        mesh: PathBuf,
+        /// Ray file (`RAYS` v1).
+        rays: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Write the hit file (`HITS` v1) here.
+        #[arg(long)]
+        hits: Option<PathBuf>,
+        /// Builds and casts to repeat (the medians are reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
     /// Convert a legacy .nic scene to a RON world.
     Convert {
         /// Legacy scene.
@@ -168,6 +185,13 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {}", out.display());
             Ok(())
         }
+        Command::BenchRays {
+            mesh,
+            rays,
+            threads,
+            hits,
+            repeat,
+        } => bench_rays(&mesh, &rays, threads, hits.as_deref(), repeat),
         Command::Stages => {
             let e = engine();
             for s in e.stages() {
@@ -186,6 +210,60 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn bench_rays(
+    mesh: &Path,
+    rays: &Path,
+    threads: Option<usize>,
+    hits: Option<&Path>,
+    repeat: usize,
+) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let obj = raystage_legacy::obj::read_obj(mesh).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let positions: Vec<glam::Vec3> = obj
+        .positions
+        .iter()
+        .map(|p| glam::DVec3::from_array(*p).as_vec3())
+        .collect();
+    let triangles: Vec<[u32; 3]> = obj.triangles.iter().map(|t| t.v).collect();
+    let load = t0.elapsed().as_secs_f64();
+    let rays = raystage_bvh::rayfile::read_rays(rays)
+        .with_context(|| format!("cannot read ray file {}", rays.display()))?;
+    let r = raystage_bvh::bench::bench_rays(
+        &positions,
+        &triangles,
+        &rays,
+        threads.unwrap_or(0),
+        repeat,
+    )?;
+    println!(
+        "mesh {} ({} triangles, loaded in {load:.3} s)",
+        mesh.display(),
+        triangles.len()
+    );
+    println!(
+        "BVH build {:.1} ms (median of {}), {:.1} bytes per triangle, {} nodes, depth {}, SAH cost {:.2}",
+        r.build_seconds * 1e3,
+        r.build_runs.len(),
+        r.stats.bytes_per_triangle,
+        r.stats.nodes,
+        r.stats.max_depth,
+        r.stats.sah_cost
+    );
+    println!(
+        "{} rays, {:.2} Mrays/s (median of {}), {:.2}% hit",
+        rays.len(),
+        r.mrays_per_sec,
+        r.cast_runs.len(),
+        r.hit_fraction * 100.0
+    );
+    if let Some(h) = hits {
+        raystage_bvh::rayfile::write_hits(h, &r.hits)
+            .with_context(|| format!("cannot write {}", h.display()))?;
+        println!("wrote {}", h.display());
+    }
+    Ok(())
 }
 
 fn default_output(scene: &Path) -> PathBuf {

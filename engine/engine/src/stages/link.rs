@@ -51,6 +51,9 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
             }
             Some(TextureBinding::Constant(c)) => m.color = c,
             Some(TextureBinding::Slot(t)) => m.texture = Some(t),
+            None if force_textures => {
+                m.texture = Some(tables.add_texture(Box::new(Constant(m.color))));
+            }
             None => {}
         }
     }

@@ -1,0 +1,327 @@
+//! Running the pipeline stage by stage, seeing inside stages, and leaving out what a scene
+//! does not need.
+
+use raystage_engine::{Counters, Film, Modes};
+
+use crate::common::*;
+
+/// `(scene, stages that must run, stages that must be skipped)`.
+const PLANS: &[(&str, &[&str], &[&str])] = &[
+    (
+        "spheres-only.ron",
+        &[
+            "gather-spheres",
+            "extract-lights",
+            "cast",
+            "shade",
+            "quantize",
+        ],
+        &[
+            "gather-planes",
+            "gather-meshes",
+            "build-bvh",
+            "gather-checker",
+            "gather-images",
+            "gather-solid",
+            "reduce-supersamples",
+        ],
+    ),
+    (
+        "spheres.ron",
+        &[
+            "gather-spheres",
+            "gather-planes",
+            "gather-solid",
+            "gather-checker",
+            "reduce-supersamples",
+        ],
+        &[
+            "gather-meshes",
+            "build-bvh",
+            "gather-images",
+            "gather-triangles",
+            "gather-polygons",
+        ],
+    ),
+    (
+        "bunny.ron",
+        &[
+            "gather-meshes",
+            "gather-spheres",
+            "gather-planes",
+            "reduce-supersamples",
+        ],
+        &["build-bvh", "gather-images"],
+    ),
+    (
+        "textures.ron",
+        &[
+            "gather-images",
+            "gather-checker",
+            "gather-spheres",
+            "gather-planes",
+        ],
+        &["gather-meshes", "gather-triangles"],
+    ),
+    (
+        "polygon.ron",
+        &["gather-polygons", "gather-images"],
+        &["gather-spheres", "gather-meshes"],
+    ),
+    (
+        "triangles.ron",
+        &["gather-triangles", "gather-images", "gather-planes"],
+        &["gather-polygons", "gather-spheres"],
+    ),
+    (
+        "everything.ron",
+        &[
+            "gather-meshes",
+            "gather-triangles",
+            "gather-polygons",
+            "gather-images",
+            "gather-checker",
+        ],
+        &[],
+    ),
+    (
+        "legacy/reference/scene3_uniform.nic",
+        &[
+            "gather-spheres",
+            "gather-planes",
+            "gather-checker",
+            "gather-solid",
+        ],
+        &["gather-images", "gather-meshes", "build-bvh"],
+    ),
+];
+
+#[test]
+fn plans_of_eight_scenes_match_what_each_needs() {
+    for (name, run, skip) in PLANS {
+        let e = engine_with(&scene(name));
+        let plan = e.plan();
+        for s in *run {
+            assert!(plan.runs(s), "{name}: {s} should run: {:?}", plan.entry(s));
+        }
+        for s in *skip {
+            let entry = plan.entry(s).unwrap_or_else(|| panic!("{s} registered"));
+            assert!(!entry.run, "{name}: {s} should be skipped");
+            assert!(!entry.reason.is_empty(), "{name}: {s} says why");
+        }
+    }
+}
+
+#[test]
+fn build_bvh_runs_once_there_are_enough_objects() {
+    let dir = scratch("debugging-bvh");
+    let mut text =
+        String::from("Scene(version: 1, settings: (width: 64, height: 48), entities: [\n");
+    text.push_str("{ \"Camera\": (origin: (0, -12, 3), direction: (0, 1, -0.2)) },\n{ \"Light\": (position: (0, -10, 10)) },\n");
+    for i in 0..20 {
+        let (x, y) = (f64::from(i % 5) * 2.0 - 4.0, f64::from(i / 5) * 2.0);
+        text.push_str(&format!(
+            "{{ \"Sphere\": (center: ({x}, {y}, 0.7), radius: 0.7) }},\n"
+        ));
+    }
+    text.push_str("{ \"Plane\": (point: (0, 0, 0), normal: (0, 0, 1)) },\n])\n");
+    let path = dir.join("grid.ron");
+    std::fs::write(&path, &text).unwrap();
+    let mut e = engine_with(&path);
+    assert!(
+        e.plan().runs("build-bvh"),
+        "{:?}",
+        e.plan().entry("build-bvh")
+    );
+    e.run().unwrap();
+    let with_bvh = e.resources().get::<Film>().unwrap().clone();
+    // Against every primitive tested linearly: the linked geometry before build-bvh.
+    let mut e = engine_with(&path);
+    e.run_until("link").unwrap();
+    let linear = e
+        .resources()
+        .get::<raystage_engine::SceneGeometry>()
+        .unwrap();
+    assert!(!linear.has_top_level());
+    let basis = *e.resources().get::<raystage_core::CameraBasis>().unwrap();
+    let mut e2 = engine_with(&path);
+    e2.run_until("build-bvh").unwrap();
+    let bvh = e2
+        .resources()
+        .get::<raystage_engine::SceneGeometry>()
+        .unwrap();
+    assert!(bvh.has_top_level());
+    for y in 0..48 {
+        for x in 0..64 {
+            let r = basis.ray(f64::from(x) + 0.3, f64::from(y) + 0.6);
+            let (a, b) = (
+                linear.closest(&r, f64::INFINITY),
+                bvh.closest(&r, f64::INFINITY),
+            );
+            assert_eq!(
+                a.map(|h| (h.object, h.hit.t.to_bits())),
+                b.map(|h| (h.object, h.hit.t.to_bits())),
+                "pixel {x},{y}"
+            );
+        }
+    }
+    assert!(with_bvh.pixels.iter().all(|p| p.is_finite()));
+}
+
+fn counters_of(name: &str, modes: Modes) -> (Counters, Film) {
+    let mut e = engine_with(&scene(name));
+    e.settings_mut().output = None;
+    e.set_modes(modes);
+    let r = e.run().unwrap();
+    (r.counters, e.resources().get::<Film>().unwrap().clone())
+}
+
+#[test]
+fn spheres_and_a_point_light_do_no_bvh_texture_soft_shadow_or_refraction_work() {
+    let (c, film) = counters_of(
+        "spheres-only.ron",
+        Modes {
+            detailed_stats: true,
+            ..Modes::default()
+        },
+    );
+    assert_eq!(c.bvh_nodes_visited, 0, "no BVH");
+    assert_eq!(c.texture_lookups, 0, "no textures");
+    assert_eq!(c.refraction_rays, 0, "no refraction");
+    assert_eq!(c.reflection_rays, 0, "recursion 0");
+    // One light sample per lit hit: no soft-shadow sampling.
+    let hits = film
+        .pixels
+        .iter()
+        .filter(|p| p.z != 1.0 || p.x != p.y)
+        .count() as u64;
+    assert!(
+        c.light_samples <= hits + 1000 && c.light_samples >= hits / 2,
+        "{} samples, ~{hits} hits",
+        c.light_samples
+    );
+    // Forced on: the same image, but the work that was left out is done.
+    let (f, forced) = counters_of(
+        "spheres-only.ron",
+        Modes {
+            detailed_stats: true,
+            force_all: true,
+            ..Modes::default()
+        },
+    );
+    assert_eq!(
+        f.light_samples,
+        15 * c.light_samples,
+        "15 samples per light when forced"
+    );
+    assert!(f.texture_lookups > 0 && f.bvh_nodes_visited > 0);
+    let worst = film
+        .pixels
+        .iter()
+        .zip(&forced.pixels)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-12,
+        "forcing stages must not change the image: {worst}"
+    );
+}
+
+#[test]
+fn stage_dumps_open_as_ordinary_images() {
+    let dir = scratch("debugging-dumps");
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "cast",
+            "spheres.ron",
+            &[
+                "depth.png",
+                "normal.png",
+                "object-id.png",
+                "world.ron",
+                "plan.txt",
+            ],
+        ),
+        (
+            "shade",
+            "spheres.ron",
+            &[
+                "direct-light.png",
+                "shadow-samples.png",
+                "reflection-depth.png",
+            ],
+        ),
+        ("reduce-supersamples", "spheres.ron", &["variance.png"]),
+        (
+            "gather-meshes",
+            "bunny.ron",
+            &["mesh-bvh.txt", "traversal-cost.png"],
+        ),
+    ];
+    for (stage, name, files) in cases {
+        let out = dir.join(stage);
+        let s = scene(name);
+        let o = raystage(&[
+            "stage",
+            stage,
+            s.to_str().unwrap(),
+            "--dump",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{stage}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        for f in *files {
+            let p = out.join(f);
+            assert!(p.exists(), "{stage}: {f} missing");
+            if f.ends_with(".png") {
+                let img = image::open(&p).unwrap_or_else(|e| panic!("{f}: {e}"));
+                assert!(img.width() > 0 && img.height() > 0);
+            }
+        }
+    }
+    let bvh = std::fs::read_to_string(dir.join("gather-meshes/mesh-bvh.txt")).unwrap();
+    assert!(
+        bvh.contains("triangles 69451") && bvh.contains("SAH cost") && bvh.contains("leaf sizes"),
+        "{bvh}"
+    );
+    // The world dump is a loadable scene.
+    let mut e = raystage_plugins::default_engine();
+    raystage::load_scene(&mut e, &dir.join("cast/world.ron")).expect("world.ron loads");
+}
+
+#[test]
+fn stats_json_reports_timings_and_counters() {
+    let dir = scratch("debugging-stats");
+    let s = scene("spheres.ron");
+    let out = dir.join("x.ppm");
+    let json = dir.join("stats.json");
+    let o = raystage(&[
+        "render",
+        s.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        "--stats-json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("BVH nodes visited") && stdout.contains("light samples"),
+        "{stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    assert!(v["counters"]["camera_rays"].as_u64().unwrap() > 0);
+    assert!(v["counters"]["primitive_tests"].as_u64().unwrap() > 0);
+    assert!(
+        v["stage_times"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|t| t["stage"] == "shade")
+    );
+}
