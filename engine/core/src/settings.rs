@@ -68,6 +68,14 @@ pub struct RenderSettings {
     pub occlusion: Option<Occlusion>,
     /// Seed of every random stream.
     pub seed: u64,
+    /// Sampler for random pixel positions, soft-shadow light samples and occlusion directions
+    /// (`Independent`, `Stratified` or `Sobol`); the `Uniform` pixel grid is unaffected.
+    #[serde(skip_serializing_if = "is_independent")]
+    pub sampler: crate::SamplerKind,
+    /// Samples per pixel with `sample_method: Random`, instead of `supersample` squared
+    /// (any count, e.g. 2 or 8); ignored by the `Uniform` grid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u32>,
     /// Output file (PPM or PNG by extension); the CLI's `-o` overrides it.
     pub output: Option<String>,
 }
@@ -85,17 +93,28 @@ impl Default for RenderSettings {
             soft_shadows: false,
             occlusion: None,
             seed: 0,
+            sampler: crate::SamplerKind::Independent,
+            samples: None,
             output: None,
         }
     }
 }
 
 impl RenderSettings {
-    /// Samples per pixel, `N * N` (at least 1).
+    /// Samples per pixel: `samples` with random positions when given, else `N * N` (at
+    /// least 1).
     #[must_use]
     pub fn samples_per_pixel(&self) -> u32 {
+        if let (SampleMethod::Random, Some(n)) = (self.sample_method, self.samples) {
+            return n.max(1);
+        }
         self.supersample
             .max(1)
             .saturating_mul(self.supersample.max(1))
     }
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_independent(k: &crate::SamplerKind) -> bool {
+    *k == crate::SamplerKind::Independent
 }

@@ -15,6 +15,12 @@ pub trait Shape: Send + Sync + 'static {
     /// Full surface data for a hit that [`Shape::intersect`] returned for the same ray.
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit;
 
+    /// [`Shape::surface`] without texture coordinates (`uv_kind` may be `None`): what shading
+    /// asks for when no texture will read them. Override when the coordinates are costly.
+    fn surface_geometry(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        self.surface(ray, hit)
+    }
+
     /// World-space bounds, or `None` for unbounded shapes (infinite planes), which stay outside
     /// any bounding volume hierarchy.
     fn bounds(&self) -> Option<Aabb> {
@@ -81,6 +87,10 @@ pub trait ShapeSet: Send + Sync {
     ) -> Option<ShapeHit>;
     /// Surface data of a hit on `prim`.
     fn surface(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit;
+    /// Surface data without texture coordinates ([`Shape::surface_geometry`]).
+    fn surface_geometry(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        self.surface(prim, ray, hit)
+    }
     /// Bounds of `prim` (`None`: unbounded).
     fn bounds(&self, prim: u32) -> Option<Aabb>;
     /// The scene object (material slot) of `prim`.
@@ -188,6 +198,9 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
     }
     fn surface(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         self.shapes[prim as usize].surface(ray, hit)
+    }
+    fn surface_geometry(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        self.shapes[prim as usize].surface_geometry(ray, hit)
     }
     fn bounds(&self, prim: u32) -> Option<Aabb> {
         self.shapes[prim as usize].bounds()

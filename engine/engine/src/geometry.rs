@@ -265,6 +265,12 @@ impl SceneGeometry {
         self.sets.iter().any(|set| set.occluded(ray, t_max))
     }
 
+    /// Surface data of a hit without texture coordinates (cheaper for some shapes).
+    #[must_use]
+    pub fn surface_geometry(&self, ray: &Ray, hit: &SceneHit) -> SurfaceHit {
+        self.sets[hit.set as usize].surface_geometry(hit.prim, ray, &hit.hit)
+    }
+
     /// Surface data of a hit.
     #[must_use]
     pub fn surface(&self, ray: &Ray, hit: &SceneHit) -> SurfaceHit {

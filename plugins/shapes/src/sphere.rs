@@ -32,37 +32,45 @@ impl Validate for Sphere {
 }
 
 impl Sphere {
-    /// The two roots of the ray's quadratic, ascending, without cancellation.
+    /// The two roots of the ray's quadratic, ascending, without cancellation, and the square
+    /// of the distance from 0 below which a root may be the ray's own starting surface.
     #[inline]
     fn roots(&self, ray: &Ray) -> Option<(f64, f64, f64)> {
         let f = ray.origin - self.center;
         let d = ray.dir;
         let a = d.length_squared();
+        let inv_a = 1.0 / a;
         let b2 = f.dot(d);
         // Part of f perpendicular to the ray: the discriminant without b^2 - ac cancellation.
-        let fd = f - (b2 / a) * d;
+        let fd = f - (b2 * inv_a) * d;
         let r = self.radius;
         let disc = a * (r * r - fd.length_squared());
         if !(disc >= 0.0) {
             return None; // also NaN
         }
-        let c = f.length_squared() - r * r;
+        let ff = f.length_squared();
+        let c = ff - r * r;
         let s = disc.sqrt();
         let q = if b2 >= 0.0 { -s - b2 } else { s - b2 };
-        let (t0, t1) = if q == 0.0 { (0.0, 0.0) } else { (c / q, q / a) };
-        // Roots closer to 0 than this could be the surface the ray starts on: the origin's
-        // distance to the surface is known only to within the rounding of |f| and r.
-        let t_err = gamma(8) * (f.length() + r) / a.sqrt();
-        Some((t0.min(t1), t0.max(t1), t_err))
+        let (t0, t1) = if q == 0.0 {
+            (0.0, 0.0)
+        } else {
+            (c / q, q * inv_a)
+        };
+        // Roots closer to 0 than t_err = gamma(8) (|f| + r) / |d| could be the surface the ray
+        // starts on: the origin's distance to the surface is known only to within the
+        // rounding of |f| and r. Squared, with (|f| + r)^2 <= 2 (|f|^2 + r^2): no square roots.
+        let t_err2 = 2.0 * gamma(8) * gamma(8) * (ff + r * r) * inv_a;
+        Some((t0.min(t1), t0.max(t1), t_err2))
     }
 }
 
 impl Shape for Sphere {
     #[inline]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
-        let (t0, t1, t_err) = self.roots(ray)?;
-        let t = if t0 > t_err { t0 } else { t1 };
-        if t > t_err && t < t_max {
+        let (t0, t1, t_err2) = self.roots(ray)?;
+        let t = if t0 > 0.0 && t0 * t0 > t_err2 { t0 } else { t1 };
+        if t > 0.0 && t * t > t_err2 && t < t_max {
             Some(ShapeHit {
                 t,
                 param: DVec2::ZERO,
@@ -74,6 +82,13 @@ impl Shape for Sphere {
     }
 
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
+        let mut s = self.surface_geometry(ray, hit);
+        s.uv = spherical_uv(s.n);
+        s.uv_kind = UvKind::Spherical;
+        s
+    }
+
+    fn surface_geometry(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let mut pl = ray.at(hit.t) - self.center;
         // Re-project onto the sphere: the error is then a few ulps of |p|, not of |t d|.
         pl *= self.radius / pl.length();
@@ -85,8 +100,9 @@ impl Shape for Sphere {
             p_error,
             n,
             shading_n: n,
-            uv: spherical_uv(n),
-            uv_kind: UvKind::Spherical,
+            // No texture reads them: skip the atan2 and asin.
+            uv: DVec2::ZERO,
+            uv_kind: UvKind::None,
         }
     }
 

@@ -1,6 +1,6 @@
 //! `extract-camera` and `camera-rays`.
 
-use raystage_core::{Camera, CameraBasis, SampleMethod, SampleStream};
+use raystage_core::{Camera, CameraBasis, SampleMethod, SampleSet};
 
 use crate::{FrameContext, Need, Phase, SceneTables, Stage, StageContext, StageError, Tile};
 
@@ -50,6 +50,22 @@ pub fn rays_stage() -> Stage {
         .writes(&["camera-rays"])
 }
 
+/// The samples this run takes: the engine's [`SampleSet`] resource (a progressive pass), else
+/// all `spp` samples from index 0 with the scene's sampler.
+#[must_use]
+pub fn sample_set(frame: &FrameContext<'_>) -> SampleSet {
+    frame
+        .resources
+        .get::<SampleSet>()
+        .copied()
+        .unwrap_or(SampleSet {
+            kind: frame.settings.sampler,
+            seed: frame.settings.seed,
+            first: 0,
+            count: frame.spp,
+        })
+}
+
 fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
     let basis = frame
         .resources
@@ -57,7 +73,7 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
         .expect("planned after extract-camera");
     let n = frame.settings.supersample.max(1);
     let inv = 1.0 / f64::from(n);
-    let seed = frame.settings.seed;
+    let set = sample_set(frame);
     for i in 0..tile.pixel_count() {
         let (x, y) = tile.pixel_xy(i);
         let (x, y) = (f64::from(x), f64::from(y));
@@ -73,8 +89,7 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
             SampleMethod::Random => {
                 let pixel = tile.global_pixel(i);
                 for s in 0..frame.spp {
-                    let mut rng = SampleStream::new(seed, pixel, s);
-                    let (u, v) = (rng.next_f64(), rng.next_f64());
+                    let [u, v] = set.sampler(pixel, s).next_2d();
                     tile.rays.push(basis.ray(x + u, y + v));
                 }
             }

@@ -10,7 +10,9 @@
 //! ```
 
 use raystage_core::float::offset_ray_origin;
-use raystage_core::{DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Surface, SurfaceHit};
+use raystage_core::{
+    DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Sampler, Surface, SurfaceHit,
+};
 
 use super::lights::Lights;
 use super::link::Shading;
@@ -163,6 +165,7 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let recursion = frame.settings.recursion;
     let mut counters = Counters::default();
     let capture = tile.capture.is_some();
+    let set = super::camera::sample_set(frame);
     for i in 0..tile.pixel_count() {
         let pixel = tile.global_pixel(i);
         let samples_before = counters.light_samples;
@@ -170,7 +173,7 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         for s in 0..spp {
             let k = i * spp as usize + s as usize;
             let mut state = SampleState {
-                rng: SampleStream::new(frame.settings.seed, pixel, s).at_dimension(2),
+                rng: set.sampler(pixel, s).after_camera(),
                 occlusion_calls: 0,
                 counters: &mut counters,
                 deepest: 0,
@@ -222,7 +225,7 @@ pub fn sky(ray: &Ray) -> Rgb {
 }
 
 struct SampleState<'a> {
-    rng: SampleStream,
+    rng: Sampler,
     occlusion_calls: u32,
     counters: &'a mut Counters,
     /// Deepest bounce reached (0: the camera ray's hit).
@@ -280,8 +283,13 @@ impl Shader<'_> {
     }
 
     fn shade_hit(&self, ray: &Ray, hit: &SceneHit, depth: u32, st: &mut SampleState<'_>) -> Rgb {
-        let s = self.geometry.surface(ray, hit);
         let m = &self.shading.materials[hit.object as usize];
+        // Texture coordinates only where a texture reads them.
+        let s = if m.texture.is_some() {
+            self.geometry.surface(ray, hit)
+        } else {
+            self.geometry.surface_geometry(ray, hit)
+        };
         st.deepest = st.deepest.max(self.settings.recursion - depth);
         let surface = &m.surface;
         let d = ray.dir;
@@ -363,7 +371,7 @@ impl Shader<'_> {
         st.counters.light_samples += 1;
         let target = if random {
             let r = light.radius;
-            let u = DVec3::new(st.rng.next_f64(), st.rng.next_f64(), st.rng.next_f64());
+            let u = DVec3::from_array(st.rng.next_3d());
             light.position + (u * 2.0 - 1.0) * r
         } else {
             light.position
@@ -400,15 +408,11 @@ impl Shader<'_> {
         let mut fixed = SampleStream::new(self.settings.seed ^ 0xa0_0c, 0, call);
         let mut sum = 0.0;
         for _ in 0..o.samples {
-            let rng = match o.method {
-                SampleMethod::Uniform => &mut fixed,
-                SampleMethod::Random => &mut st.rng,
+            let u = match o.method {
+                SampleMethod::Uniform => [fixed.next_f64(), fixed.next_f64(), fixed.next_f64()],
+                SampleMethod::Random => st.rng.next_3d(),
             };
-            let v = DVec3::new(
-                rng.next_f64() - 0.5,
-                rng.next_f64() - 0.5,
-                rng.next_f64() - 0.5,
-            );
+            let v = DVec3::from_array(u) - 0.5;
             let mut dir = v.normalize_or_zero();
             if dir == DVec3::ZERO {
                 dir = s.n;
@@ -420,7 +424,7 @@ impl Shader<'_> {
             let ray = spawn(s, dir);
             sum += match self.geometry.closest(&ray, f64::INFINITY) {
                 Some(h2) => {
-                    let n2 = self.geometry.surface(&ray, &h2).n;
+                    let n2 = self.geometry.surface_geometry(&ray, &h2).n;
                     (h2.hit.t * (1.0 - s.n.dot(n2))).min(th)
                 }
                 None => th,
