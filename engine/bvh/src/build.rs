@@ -3,7 +3,7 @@
 //! SAH costs in f64, a median split whenever SAH finds no usable split,
 //! leaves bounded by `max_leaf`, and depth bounded by [`MAX_DEPTH`].
 
-use glam::{UVec4, Vec4};
+use glam::{BVec4A, UVec4, Vec4};
 
 use crate::aabb::Aabb;
 
@@ -377,7 +377,8 @@ fn build_rec(
     });
     let (li, ri) = refs.split_at_mut(mid);
     let ((lb, lcb), (rb, rcb)) = sides.unwrap_or_else(|| (bounds_of(li), bounds_of(ri)));
-    let (l, r) = if n >= PAR_THRESHOLD {
+    // One thread: build in place (the per-task vectors only cost copies).
+    let (l, r) = if n >= PAR_THRESHOLD && rayon::current_num_threads() > 1 {
         let (mut lv, mut rv) = rayon::join(
             || {
                 let mut v = Vec::new();
@@ -424,21 +425,25 @@ fn partition_bounds(
     left: impl Fn(&PrimRef) -> bool,
 ) -> (usize, (B4, B4), (B4, B4)) {
     let (mut lb, mut lcb, mut rb, mut rcb) = (B4::EMPTY, B4::EMPTY, B4::EMPTY, B4::EMPTY);
+    // Branch-free Lomuto: [0, i) is left, [i, k) right. The side of a
+    // primitive is unpredictable, so select instead of branching.
     let mut i = 0;
-    let mut j = refs.len();
-    while i < j {
-        let p = refs[i];
-        if left(&p) {
-            lb.grow_box(&p);
-            lcb.grow_point(p.c2());
-            i += 1;
-        } else {
-            j -= 1;
-            rb.grow_box(&p);
-            rcb.grow_point(p.c2());
-            refs[i] = refs[j];
-            refs[j] = p;
-        }
+    for k in 0..refs.len() {
+        let p = refs[k];
+        let l = left(&p);
+        let c = p.c2();
+        let ml = BVec4A::splat(l);
+        lb.lo = Vec4::select(ml, lb.lo.min(p.lo), lb.lo);
+        lb.hi = Vec4::select(ml, lb.hi.max(p.hi), lb.hi);
+        lcb.lo = Vec4::select(ml, lcb.lo.min(c), lcb.lo);
+        lcb.hi = Vec4::select(ml, lcb.hi.max(c), lcb.hi);
+        rb.lo = Vec4::select(ml, rb.lo, rb.lo.min(p.lo));
+        rb.hi = Vec4::select(ml, rb.hi, rb.hi.max(p.hi));
+        rcb.lo = Vec4::select(ml, rcb.lo, rcb.lo.min(c));
+        rcb.hi = Vec4::select(ml, rcb.hi, rcb.hi.max(c));
+        refs[k] = refs[i];
+        refs[i] = p;
+        i += usize::from(l);
     }
     (i, (lb, lcb), (rb, rcb))
 }
