@@ -149,7 +149,8 @@ pub(crate) fn build_binary(boxes: &[Aabb], prims: Vec<u32>, params: BuildParams)
     let mut nodes = Vec::new();
     if !refs.is_empty() {
         let (b, cb) = bounds_of(&refs);
-        nodes.reserve(2 * refs.len() / params.max_leaf.max(1) + 8);
+        // Typically about n / 2 nodes; n avoids a reallocating copy.
+        nodes.reserve(refs.len() + 8);
         build_rec(&params, &mut refs, 0, 0, b, cb, &mut nodes);
     }
     BinaryTree {
@@ -210,8 +211,24 @@ impl Split {
 /// Finds the best SAH split, or None when no split with a finite cost (below the
 /// leaf cost, for small nodes) separates anything.
 fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> Option<Split> {
+    // The bin arrays are sized at compile time: clearing two sets of 16 bins
+    // for every small node cost more than binning it.
+    if bins_for(refs.len()) == BINS {
+        find_split_n::<BINS>(params, refs, bounds, cb)
+    } else {
+        find_split_n::<{ BINS / 2 }>(params, refs, bounds, cb)
+    }
+}
+
+/// [`find_split`] with `NB` bins.
+fn find_split_n<const NB: usize>(
+    params: &BuildParams,
+    refs: &[PrimRef],
+    bounds: &B4,
+    cb: &B4,
+) -> Option<Split> {
     let ext = (cb.hi - cb.lo).truncate();
-    let nb = bins_for(refs.len());
+    let nb = NB;
     let max_bin = nb as u32 - 1;
     let mut scale = Vec4::ZERO;
     for a in 0..3 {
@@ -229,9 +246,9 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
     };
     // Two sets of bins, alternating between primitives, so that consecutive
     // primitives in the same bin do not wait on each other's stores.
-    let mut bins = [[EMPTY_BIN; BINS]; 3];
-    let mut bins2 = [[EMPTY_BIN; BINS]; 3];
-    let add = |bins: &mut [[Bin; BINS]; 3], p: &PrimRef| {
+    let mut bins = [[EMPTY_BIN; NB]; 3];
+    let mut bins2 = [[EMPTY_BIN; NB]; 3];
+    let add = |bins: &mut [[Bin; NB]; 3], p: &PrimRef| {
         let k = Split::bins(cmin, scale, max_bin, p);
         for a in 0..3 {
             let bin = &mut bins[a][k[a] as usize];
@@ -262,7 +279,7 @@ fn find_split(params: &BuildParams, refs: &[PrimRef], bounds: &B4, cb: &B4) -> O
             continue;
         }
         // Right-to-left sweep of area x count (f64: cannot overflow).
-        let mut right_cost = [0.0f64; BINS];
+        let mut right_cost = [0.0f64; NB];
         let mut acc = B4::EMPTY;
         let mut cnt = 0u32;
         for k in (1..nb).rev() {
