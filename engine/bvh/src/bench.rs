@@ -69,20 +69,18 @@ pub fn load_obj(path: impl AsRef<Path>) -> io::Result<(Vec<Vec3>, Vec<[u32; 3]>)
 /// Closest hits of all rays (t in (0, inf)) in input order, on the current rayon pool.
 #[must_use]
 pub fn cast_rays(bvh: &TriangleBvh, rays: &[Ray]) -> Vec<HitRecord> {
-    let mut hits = vec![HitRecord::MISS; rays.len()];
-    hits.par_chunks_mut(CHUNK)
-        .zip(rays.par_chunks(CHUNK))
-        .for_each(|(out, rays)| {
-            for (h, r) in out.iter_mut().zip(rays) {
-                if let Some(hit) = bvh.intersect(r, f32::INFINITY) {
-                    *h = HitRecord {
-                        prim: hit.prim as i32,
-                        t: hit.t,
-                    };
-                }
-            }
-        });
-    hits
+    // An indexed parallel collect writes each result in place: no serial
+    // pre-fill of the output (8 MB for 1M rays, 2-5% of a 2-thread run).
+    rays.par_iter()
+        .with_min_len(CHUNK)
+        .map(|r| match bvh.intersect(r, f32::INFINITY) {
+            Some(hit) => HitRecord {
+                prim: hit.prim as i32,
+                t: hit.t,
+            },
+            None => HitRecord::MISS,
+        })
+        .collect()
 }
 
 /// Result of [`bench_rays`].
