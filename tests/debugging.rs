@@ -97,7 +97,7 @@ const PLANS: &[(&str, &[&str], &[&str])] = &[
 ];
 
 #[test]
-fn plans_of_eight_scenes_match_what_each_needs() {
+fn plans_of_nine_scenes_match_what_each_needs() {
     for (name, run, skip) in PLANS {
         let e = engine_with(&scene(name));
         let plan = e.plan();

@@ -6,13 +6,14 @@
 //! (`offset_ray_origin` with the hit's error bound, as `stages/shade.rs` does), so the tests
 //! check what renders actually do. Results are summarised in `docs/robustness.md`.
 //!
-//! Property tests use a small seeded generator ([`check_prop`]) instead of proptest: the root
-//! package has no proptest dev-dependency, and this suite may not add one (see the doc).
+//! The geometric property tests use a small seeded generator ([`check_prop`]); the loaders'
+//! fuzz properties use proptest (`prop_fuzz.rs`).
 
 mod bvh;
 mod fuzz;
 mod input;
 mod planes;
+mod prop_fuzz;
 mod props;
 mod scenes;
 mod shading;

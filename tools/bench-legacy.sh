@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-5}
-cargo build --release -q
+[ -n "${RAYSTAGE:-}" ] || cargo build --release -q
 declare -A original=(
   [scenes/legacy/scene3.nic]=1.22 [scenes/legacy/obj.nic]=9.96
   [scenes/legacy/pyramid.nic]=13.06 [scenes/legacy/nineclicks2016/scene1.nic]=27.18)
@@ -19,7 +19,7 @@ for scene in scenes/legacy/scene3.nic scenes/legacy/obj.nic scenes/legacy/pyrami
     times=()
     for _ in $(seq "$runs"); do
       t0=$(date +%s.%N)
-      ./target/release/raystage render "$scene" -o "$out/x.ppm" --threads "$threads" -q
+      ${RAYSTAGE:-./target/release/raystage} render "$scene" -o "$out/x.ppm" --threads "$threads" -q
       t1=$(date +%s.%N)
       times+=("$(awk "BEGIN {print $t1 - $t0}")")
     done
