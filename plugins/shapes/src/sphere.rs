@@ -38,17 +38,22 @@ impl Sphere {
     fn roots(&self, ray: &Ray) -> Option<(f64, f64, f64)> {
         let f = ray.origin - self.center;
         let d = ray.dir;
+        let b2 = f.dot(d);
+        let r = self.radius;
+        let ff = f.length_squared();
+        // Outside (c > 0) and moving away (b2 > 0): both roots are negative. Most shadow and
+        // secondary rays end here, before any division or square root.
+        if ff > r * r && b2 > 0.0 {
+            return None;
+        }
         let a = d.length_squared();
         let inv_a = 1.0 / a;
-        let b2 = f.dot(d);
         // Part of f perpendicular to the ray: the discriminant without b^2 - ac cancellation.
         let fd = f - (b2 * inv_a) * d;
-        let r = self.radius;
         let disc = a * (r * r - fd.length_squared());
         if !(disc >= 0.0) {
             return None; // also NaN
         }
-        let ff = f.length_squared();
         let c = ff - r * r;
         let s = disc.sqrt();
         let q = if b2 >= 0.0 { -s - b2 } else { s - b2 };
