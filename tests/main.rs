@@ -1,6 +1,7 @@
 //! raystage's integration tests: one binary, one module per concern.
 
 mod common;
+mod convergence;
 mod debugging;
 mod determinism;
 mod features;

@@ -168,6 +168,11 @@ pub struct RunReport {
     pub samples_per_pixel: u32,
     /// Name of the last stage run (`run_until`), or `None` for a full run.
     pub stopped_after: Option<&'static str>,
+    /// The render's estimate of its own error (`None` below two samples per pixel or when
+    /// shading did not run).
+    pub error: Option<crate::error_estimate::ErrorEstimate>,
+    /// Passes of a progressive run ([`Engine::run_progressive`]); `None` for a plain run.
+    pub progressive: Option<crate::error_estimate::ProgressiveSummary>,
 }
 
 /// A configured engine with a scene.
@@ -335,7 +340,34 @@ impl Engine {
 
     /// Runs the whole plan.
     pub fn run(&mut self) -> Result<RunReport, EngineError> {
-        self.execute(None)
+        self.execute(None, None)
+    }
+
+    /// Runs the whole plan, rendering progressively: world stages once, then passes of
+    /// samples (pass `p` takes samples `p * k .. (p + 1) * k` of every pixel) until
+    /// `options` says stop, then the output stages on the mean of all passes. The image is a
+    /// function of the scene and the number of passes only (not of thread count or timing).
+    pub fn run_progressive(
+        &mut self,
+        options: &crate::error_estimate::ProgressiveOptions,
+    ) -> Result<RunReport, EngineError> {
+        let pass = options
+            .pass_samples
+            .unwrap_or_else(|| self.settings.samples_per_pixel());
+        let saved = self.settings.samples;
+        if pass != self.settings.samples_per_pixel() {
+            if self.settings.sample_method != raystage_core::SampleMethod::Random {
+                return Err(EngineError::Settings(format!(
+                    "{pass} samples per pass needs `sample_method: Random` (the Uniform grid \
+                     always takes N x N = {} samples)",
+                    self.settings.samples_per_pixel()
+                )));
+            }
+            self.settings.samples = Some(pass);
+        }
+        let r = self.execute(None, Some(options));
+        self.settings.samples = saved;
+        r
     }
 
     /// Runs the plan up to and including `stage`; later stages do not run, and what they would
@@ -356,10 +388,14 @@ impl Engine {
             .iter()
             .position(|s| s.name == stage)
             .expect("entry exists");
-        self.execute(Some(idx))
+        self.execute(Some(idx), None)
     }
 
-    fn execute(&mut self, stop: Option<usize>) -> Result<RunReport, EngineError> {
+    fn execute(
+        &mut self,
+        stop: Option<usize>,
+        progressive: Option<&crate::error_estimate::ProgressiveOptions>,
+    ) -> Result<RunReport, EngineError> {
         let start = Instant::now();
         check_settings(&self.settings)?;
         let plan = self.plan();
@@ -375,6 +411,8 @@ impl Engine {
         let mut times = Vec::new();
         let mut counters = Counters::default();
         let spp = self.settings.samples_per_pixel();
+        let mut error = None;
+        let mut summary = None;
 
         let first_tile = stages
             .iter()
@@ -411,10 +449,8 @@ impl Engine {
             } else {
                 None
             };
-            let (film, tile_times, c, capture) = self.run_tiles(&tile_stages, film_from);
-            if let Some(capture) = capture {
-                self.resources.insert(capture);
-            }
+            let (film, tile_times, c, stats, passes) =
+                self.run_passes(&tile_stages, film_from, progressive, start);
             for (k, (i, _)) in tile_stages.iter().enumerate() {
                 times.push(StageTime {
                     stage: stages[*i].name,
@@ -426,6 +462,11 @@ impl Engine {
             if let Some(film) = film {
                 self.resources.insert(film);
             }
+            if let Some(stats) = stats {
+                error = stats.estimate();
+                self.resources.insert(stats);
+            }
+            summary = passes;
         }
 
         for i in first_output..stages.len() {
@@ -441,9 +482,108 @@ impl Engine {
             counters,
             width: self.settings.width,
             height: self.settings.height,
-            samples_per_pixel: spp,
+            samples_per_pixel: summary
+                .as_ref()
+                .and_then(|s| s.passes.last())
+                .map_or(spp, |p| p.samples_per_pixel),
             stopped_after: stop.map(|i| stages[i].name),
+            error,
+            progressive: summary,
         })
+    }
+
+    /// The tile stages, once (`progressive` is `None`) or in passes; returns the film, stage
+    /// times and counters summed over passes, the per-pixel statistics and the passes.
+    #[allow(clippy::type_complexity)]
+    fn run_passes(
+        &mut self,
+        tile_stages: &[(usize, TileFn)],
+        film_from: Option<FilmSource>,
+        progressive: Option<&crate::error_estimate::ProgressiveOptions>,
+        start: Instant,
+    ) -> (
+        Option<Film>,
+        Vec<Duration>,
+        Counters,
+        Option<crate::error_estimate::PixelStats>,
+        Option<crate::error_estimate::ProgressiveSummary>,
+    ) {
+        use crate::error_estimate::{PassRecord, PixelStats, ProgressiveSummary, StopReason};
+        let spp = self.settings.samples_per_pixel();
+        let kind = self.settings.sampler;
+        let max_total = match kind {
+            raystage_core::SamplerKind::Sobol => raystage_core::sampler::MAX_SOBOL_SAMPLES,
+            _ => u32::MAX,
+        };
+        let mut times = vec![Duration::ZERO; tile_stages.len()];
+        let mut counters = Counters::default();
+        let mut stats: Option<PixelStats> = None;
+        let mut records = Vec::new();
+        let mut last_film;
+        let mut stop = StopReason::SinglePass;
+        let mut pass = 0u32;
+        loop {
+            let first = pass.saturating_mul(spp);
+            self.resources.insert(raystage_core::SampleSet {
+                kind,
+                seed: self.settings.seed,
+                first,
+                count: spp,
+            });
+            let pass_start = Instant::now();
+            let (film, t, c, capture, pass_stats) = self.run_tiles(tile_stages, film_from);
+            pass += 1;
+            for (a, b) in times.iter_mut().zip(t) {
+                *a += b;
+            }
+            counters.add(&c);
+            if let Some(capture) = capture {
+                self.resources.insert(capture);
+            }
+            match (&mut stats, pass_stats) {
+                (Some(s), Some(p)) => s.merge(&p),
+                (s @ None, p) => *s = p,
+                (Some(_), None) => {}
+            }
+            last_film = film;
+            let Some(o) = progressive else { break };
+            let est = stats.as_ref().and_then(PixelStats::estimate);
+            let elapsed = start.elapsed().as_secs_f64();
+            records.push(PassRecord {
+                samples_per_pixel: pass.saturating_mul(spp),
+                seconds: elapsed,
+                error_rms: est.map(|e| e.rms),
+            });
+            let pass_seconds = pass_start.elapsed().as_secs_f64();
+            if let (Some(t), Some(e)) = (o.target_error, est)
+                && e.rms <= t
+            {
+                stop = StopReason::TargetError;
+                break;
+            }
+            if let Some(b) = o.time_budget
+                && elapsed + pass_seconds > b
+            {
+                stop = StopReason::TimeBudget;
+                break;
+            }
+            if pass >= o.max_passes || u64::from(pass + 1) * u64::from(spp) > u64::from(max_total) {
+                stop = StopReason::MaxPasses;
+                break;
+            }
+        }
+        self.resources.remove::<raystage_core::SampleSet>();
+        let film = if pass > 1 {
+            film_from.and(stats.as_ref().map(PixelStats::mean_film))
+        } else {
+            last_film
+        };
+        let summary = progressive.map(|_| ProgressiveSummary {
+            pass_samples: spp,
+            passes: records,
+            stop,
+        });
+        (film, times, counters, stats, summary)
     }
 
     fn run_world_stage(&mut self, stage: &Stage) -> Result<StageTime, EngineError> {
@@ -472,7 +612,13 @@ impl Engine {
         &self,
         tile_stages: &[(usize, TileFn)],
         film_from: Option<FilmSource>,
-    ) -> (Option<Film>, Vec<Duration>, Counters, Option<FrameCapture>) {
+    ) -> (
+        Option<Film>,
+        Vec<Duration>,
+        Counters,
+        Option<FrameCapture>,
+        Option<crate::error_estimate::PixelStats>,
+    ) {
         let (w, h) = (self.settings.width, self.settings.height);
         let spp = self.settings.samples_per_pixel();
         let modes = self.modes;
@@ -488,7 +634,13 @@ impl Engine {
         let progress = self.progress.clone();
         let band_len = (w * TILE_HEIGHT) as usize;
         let n = tile_stages.len();
-        let results: Vec<(Vec<Duration>, Counters, Option<CaptureBuffers>)> = film
+        type BandResult = (
+            Vec<Duration>,
+            Counters,
+            Option<CaptureBuffers>,
+            Vec<crate::error_estimate::PixelAccumulator>,
+        );
+        let results: Vec<BandResult> = film
             .pixels
             .par_chunks_mut(band_len.max(1))
             .enumerate()
@@ -502,6 +654,8 @@ impl Engine {
                 let y0 = band as u32 * TILE_HEIGHT;
                 let th = TILE_HEIGHT.min(h - y0);
                 let band_pixels = (w * th) as usize;
+                let mut band_stats =
+                    vec![crate::error_estimate::PixelAccumulator::default(); band_pixels];
                 let mut x0 = 0;
                 while x0 < w {
                     let tw = TILE_WIDTH.min(w - x0);
@@ -520,6 +674,7 @@ impl Engine {
                         let (x, y) = tile.pixel_xy(i);
                         ((y - y0) * w + x) as usize
                     };
+                    crate::error_estimate::accumulate_tile(&tile, &mut band_stats, at);
                     if film_from.is_some() {
                         debug_assert_eq!(src.len(), tile.pixel_count());
                         for (i, c) in src.iter().enumerate() {
@@ -553,9 +708,17 @@ impl Engine {
                 if let Some(p) = &progress {
                     p(d, bands);
                 }
-                (times, tile.counters, band_capture)
+                (times, tile.counters, band_capture, band_stats)
             })
             .collect();
+        let shaded = tile_stages
+            .iter()
+            .any(|(i, _)| self.stages[*i].writes.contains(&"sample-radiance"));
+        let mut stats = shaded.then(|| crate::error_estimate::PixelStats {
+            width: w,
+            height: h,
+            pixels: Vec::with_capacity(w as usize * h as usize),
+        });
         let mut times = vec![Duration::ZERO; n];
         let mut counters = Counters::default();
         let mut capture = modes.capture.then(|| FrameCapture {
@@ -563,7 +726,10 @@ impl Engine {
             height: h,
             ..FrameCapture::default()
         });
-        for (tb, cb, band) in results {
+        for (tb, cb, band, band_stats) in results {
+            if let Some(s) = &mut stats {
+                s.pixels.extend(band_stats);
+            }
             for (a, b) in times.iter_mut().zip(tb) {
                 *a += b;
             }
@@ -579,7 +745,7 @@ impl Engine {
                 b.variance.extend(band.variance);
             }
         }
-        (film_from.map(|_| film), times, counters, capture)
+        (film_from.map(|_| film), times, counters, capture, stats)
     }
 }
 
@@ -631,6 +797,14 @@ fn check_settings(s: &RenderSettings) -> Result<(), EngineError> {
         return err(format!(
             "supersample {} must be in 1..=256 (N x N samples per pixel)",
             s.supersample
+        ));
+    }
+    if let Some(n) = s.samples
+        && (n == 0 || n > raystage_core::sampler::MAX_SOBOL_SAMPLES)
+    {
+        return err(format!(
+            "samples {n} must be in 1..={} (samples per pixel with random positions)",
+            raystage_core::sampler::MAX_SOBOL_SAMPLES
         ));
     }
     if !(2..=65536).contains(&s.levels) {

@@ -11,6 +11,7 @@
 pub mod dump;
 pub mod engine;
 pub mod error;
+pub mod error_estimate;
 pub mod film;
 pub mod frame;
 pub mod geometry;
@@ -28,6 +29,7 @@ pub mod tables;
 
 pub use engine::{Engine, EngineBuilder, RunReport, SceneSource};
 pub use error::{EngineError, SceneError, StageError};
+pub use error_estimate::{ErrorEstimate, PixelStats, ProgressiveOptions};
 pub use film::Film;
 pub use frame::{CaptureBuffers, FrameCapture, FrameContext, Modes, Tile};
 pub use geometry::{SceneGeometry, SceneHit, TopLevelSummary};

@@ -64,6 +64,7 @@ pub fn import(scene: &LegacyScene, scene_dir: &Path) -> Imported {
         }),
         seed: 0,
         output: Some(scene.output_file_name()),
+        ..RenderSettings::default()
     };
     let mut header = vec![
         format!(

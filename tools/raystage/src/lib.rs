@@ -1,5 +1,6 @@
 //! The `raystage` command line: scene loading by format, and the subcommands.
 
+pub mod converge;
 pub mod diagnostics;
 pub mod legacy_import;
 pub mod scene_load;

@@ -49,7 +49,26 @@ enum Command {
         /// work: the baseline for measuring what leaving work out saves).
         #[arg(long)]
         force_all: bool,
+        /// Sampler for random pixel positions, light samples and occlusion directions
+        /// (overrides the scene's `sampler`).
+        #[arg(long, value_parser = parse_sampler)]
+        sampler: Option<raystage_core::SamplerKind>,
+        /// Render progressively (passes of samples) for at most this many seconds.
+        #[arg(long, value_name = "SECONDS")]
+        time_budget: Option<f64>,
+        /// Render progressively until the estimated rms error is at most E.
+        #[arg(long, value_name = "E")]
+        target_error: Option<f64>,
+        /// Samples per pixel in each progressive pass (default: the scene's samples per pixel).
+        #[arg(long, value_name = "N")]
+        pass_samples: Option<u32>,
+        /// Write the per-pixel standard error of the mean as an image (.pfm, .png, .ppm).
+        #[arg(long, value_name = "FILE")]
+        error_image: Option<PathBuf>,
     },
+    /// Render at increasing sample counts, measure the error against a reference, and write
+    /// a CSV and a log-log plot of error against time, one curve per sampler.
+    Converge(raystage::converge::ConvergeArgs),
     /// Run the plan up to and including STAGE and dump what it produced.
     Stage {
         /// Stage name (`raystage stages` lists them).
@@ -126,6 +145,11 @@ fn run(cli: Cli) -> Result<()> {
             stats,
             stats_json,
             force_all,
+            sampler,
+            time_budget,
+            target_error,
+            pass_samples,
+            error_image,
         } => {
             let opts = RenderOptions {
                 threads,
@@ -134,9 +158,15 @@ fn run(cli: Cli) -> Result<()> {
                 stats,
                 stats_json,
                 force_all,
+                sampler,
+                time_budget,
+                target_error,
+                pass_samples,
+                error_image,
             };
             render(&scene, output, &opts)
         }
+        Command::Converge(args) => raystage::converge::run(&args),
         Command::Stage {
             name,
             scene,
@@ -290,6 +320,15 @@ struct RenderOptions {
     stats: bool,
     stats_json: Option<PathBuf>,
     force_all: bool,
+    sampler: Option<raystage_core::SamplerKind>,
+    time_budget: Option<f64>,
+    target_error: Option<f64>,
+    pass_samples: Option<u32>,
+    error_image: Option<PathBuf>,
+}
+
+fn parse_sampler(s: &str) -> Result<raystage_core::SamplerKind, String> {
+    raystage_core::SamplerKind::parse(s)
 }
 
 fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
@@ -314,6 +353,21 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
     if let Some(s) = seed {
         e.settings_mut().seed = s;
     }
+    if let Some(k) = o.sampler {
+        e.settings_mut().sampler = k;
+    }
+    let progressive = (o.time_budget.is_some() || o.target_error.is_some()).then(|| {
+        raystage_engine::ProgressiveOptions {
+            pass_samples: o.pass_samples,
+            target_error: o.target_error,
+            time_budget: o.time_budget,
+            ..Default::default()
+        }
+    });
+    anyhow::ensure!(
+        progressive.is_some() || o.pass_samples.is_none(),
+        "--pass-samples needs --time-budget or --target-error"
+    );
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
@@ -357,12 +411,24 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
         capture: false,
     });
     let pool = pool(threads)?;
-    let report = pool.install(|| e.run())?;
+    let report = match &progressive {
+        Some(p) => pool.install(|| e.run_progressive(p))?,
+        None => pool.install(|| e.run())?,
+    };
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
     if !quiet {
         print_summary(&report, &out, pool.current_num_threads(), o.stats);
+    }
+    if let Some(path) = &o.error_image {
+        raystage::converge::write_error_image(&e, path)?;
+        if !quiet {
+            println!(
+                "wrote {} (standard error of each pixel's mean)",
+                path.display()
+            );
+        }
     }
     if let Some(path) = &o.stats_json {
         let json = serde_json::to_string_pretty(&report)?;
@@ -421,6 +487,18 @@ fn print_summary(r: &RunReport, out: &Path, threads: usize, detailed: bool) {
         );
     }
     println!("wall time {:.3} s", r.wall_seconds);
+    match &r.error {
+        Some(est) => println!("{est}"),
+        None => println!("estimated error: unknown (fewer than 2 samples per pixel)"),
+    }
+    if let Some(p) = &r.progressive {
+        println!(
+            "progressive: {} passes of {} samples/pixel, stopped: {:?}",
+            p.passes.len(),
+            p.pass_samples,
+            p.stop
+        );
+    }
     for t in &r.stage_times {
         println!(
             "  {:<10} {:<22} {:>9.3} ms",

@@ -1,0 +1,685 @@
+//! `raystage converge`: error against run time, per sampler.
+//!
+//! The scene is rendered at increasing samples per pixel with each sampler; every render is
+//! measured against a reference (a given image, or a high-sample render cached under
+//! `target/convergence-ref/`, keyed by a hash of the scene text and the reference settings).
+//! Writes a CSV (one row per render) and a log-log SVG plot of RMSE against seconds, one curve
+//! per sampler, and prints each curve's least-squares slope in log-log.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail, ensure};
+use raystage_core::{SampleMethod, SamplerKind};
+use raystage_engine::error_estimate::{PixelStats, RELATIVE_EPSILON};
+use raystage_engine::{Engine, Film};
+
+/// Command-line arguments of `raystage converge`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ConvergeArgs {
+    /// Scene file (rendered with random pixel positions at each sample count).
+    pub scene: PathBuf,
+    /// Reference image (.pfm best: linear floats; .png/.ppm are read as value / 255).
+    /// Default: a high-sample render, cached under `target/convergence-ref/`.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Samples per pixel of the automatic reference.
+    #[arg(long, default_value_t = 1024)]
+    pub reference_spp: u32,
+    /// Sampler of the automatic reference.
+    #[arg(long, default_value = "sobol", value_parser = SamplerKind::parse)]
+    pub reference_sampler: SamplerKind,
+    /// Samples per pixel to measure, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16,32,64")]
+    pub spp: Vec<u32>,
+    /// Samplers, comma separated (independent, stratified, sobol).
+    #[arg(long, value_delimiter = ',', default_value = "independent,stratified,sobol", value_parser = SamplerKind::parse)]
+    pub sampler: Vec<SamplerKind>,
+    /// Image size WxH instead of the scene's.
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// CSV to write (default: `target/converge/<scene>.csv`).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// SVG plot to write (default: beside the CSV).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+    /// Plot title (default: the scene's file name).
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Directory of cached references.
+    #[arg(long, default_value = "target/convergence-ref")]
+    pub cache_dir: PathBuf,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| format!("size `{s}` is not WxH"))?;
+    let p = |v: &str| v.parse::<u32>().map_err(|e| format!("size `{s}`: {e}"));
+    Ok((p(w)?, p(h)?))
+}
+
+/// One sampler's measurements, in `--spp` order.
+pub type Curve = (SamplerKind, Vec<Point>);
+
+/// One measured render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// Sampler.
+    pub sampler: SamplerKind,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Wall seconds of the render (best of a few repeats for short renders).
+    pub seconds: f64,
+    /// Root mean square error against the reference, over pixels and channels.
+    pub rmse: f64,
+    /// Relative MSE, mean of `(x - ref)^2 / (ref^2 + 0.01)`.
+    pub rel_mse: f64,
+    /// The render's own estimated rms error (`None` at 1 sample per pixel).
+    pub estimated: Option<f64>,
+    /// The render's own estimated relative MSE.
+    pub estimated_rel_mse: Option<f64>,
+}
+
+/// The reference a scene is measured against.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    /// Linear image.
+    pub film: Film,
+    /// Its own estimated rms error, when it was rendered here.
+    pub estimated: Option<f64>,
+    /// Where it came from (for messages).
+    pub source: String,
+}
+
+/// Loads a scene for measuring: random pixel positions, no output file, optional size.
+pub fn load(scene: &Path, size: Option<(u32, u32)>) -> Result<Engine> {
+    let mut e = raystage_plugins::default_engine();
+    crate::load_scene(&mut e, scene)?;
+    let s = e.settings_mut();
+    s.output = None;
+    s.sample_method = SampleMethod::Random;
+    if let Some((w, h)) = size {
+        s.width = w;
+        s.height = h;
+    }
+    Ok(e)
+}
+
+fn render(
+    e: &mut Engine,
+    kind: SamplerKind,
+    spp: u32,
+    seed: u64,
+) -> Result<(Film, f64, Option<PixelStats>)> {
+    let s = e.settings_mut();
+    s.sampler = kind;
+    s.samples = Some(spp);
+    s.seed = seed;
+    let report = e.run()?;
+    let film = e
+        .resources()
+        .get::<Film>()
+        .context("the render produced no image")?
+        .clone();
+    Ok((
+        film,
+        report.wall_seconds,
+        e.resources().get::<PixelStats>().cloned(),
+    ))
+}
+
+/// RMSE and relative MSE of `a` against `reference` (same size).
+pub fn compare(a: &Film, reference: &Film) -> Result<(f64, f64)> {
+    ensure!(
+        a.width == reference.width && a.height == reference.height,
+        "the reference is {}x{} but the render is {}x{}",
+        reference.width,
+        reference.height,
+        a.width,
+        a.height
+    );
+    let (mut sq, mut rel) = (0.0, 0.0);
+    for (x, r) in a.pixels.iter().zip(&reference.pixels) {
+        let d = *x - *r;
+        sq += (d * d).element_sum();
+        rel += (d * d / (*r * *r + RELATIVE_EPSILON)).element_sum();
+    }
+    let n = 3.0 * a.pixels.len() as f64;
+    Ok(((sq / n).sqrt(), rel / n))
+}
+
+/// Renders `spp` samples per pixel with `kind` and measures it against `reference`. Short
+/// renders are repeated (same image) and the fastest time is kept.
+pub fn measure(e: &mut Engine, kind: SamplerKind, spp: u32, reference: &Film) -> Result<Point> {
+    let seed = e.settings().seed;
+    let (film, mut seconds, stats) = render(e, kind, spp, seed)?;
+    let mut spent = seconds;
+    let mut repeats = 1;
+    while spent < 0.3 && repeats < 8 {
+        let (_, t, _) = render(e, kind, spp, seed)?;
+        seconds = seconds.min(t);
+        spent += t;
+        repeats += 1;
+    }
+    let (rmse, rel_mse) = compare(&film, reference)?;
+    let est = stats.as_ref().and_then(PixelStats::estimate);
+    Ok(Point {
+        sampler: kind,
+        spp,
+        seconds,
+        rmse,
+        rel_mse,
+        estimated: est.map(|e| e.rms),
+        estimated_rel_mse: est.map(|e| e.relative * e.relative),
+    })
+}
+
+/// FNV-1a, 64 bit: a cache key stable across runs and compiler versions.
+#[must_use]
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// Seed of automatic references: different streams from the measured renders'.
+const REFERENCE_SEED: u64 = 0x7e5e_7e5e_0000_0001;
+
+/// The automatic reference: `spp` samples per pixel with `kind`, cached in `cache_dir` under a
+/// hash of the scene text and the settings.
+pub fn auto_reference(
+    scene: &Path,
+    size: Option<(u32, u32)>,
+    kind: SamplerKind,
+    spp: u32,
+    cache_dir: &Path,
+) -> Result<Reference> {
+    let text = std::fs::read(scene).with_context(|| format!("cannot read {}", scene.display()))?;
+    let mut e = load(scene, size)?;
+    let key = format!("v1|{:?}|{kind}|{spp}|{REFERENCE_SEED}", e.settings());
+    let mut bytes = text;
+    bytes.extend_from_slice(key.as_bytes());
+    let hash = fnv1a(&bytes);
+    let stem = scene
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    let path = cache_dir.join(format!("{stem}-{hash:016x}.pfm"));
+    let meta = path.with_extension("txt");
+    if path.is_file() {
+        let film = read_pfm(&path)?;
+        let estimated = std::fs::read_to_string(&meta)
+            .ok()
+            .and_then(|s| s.trim().parse().ok());
+        return Ok(Reference {
+            film,
+            estimated,
+            source: format!("{} (cached)", path.display()),
+        });
+    }
+    let seed = e.settings().seed ^ REFERENCE_SEED;
+    let (film, seconds, stats) = render(&mut e, kind, spp, seed)?;
+    let estimated = stats.and_then(|s| s.estimate()).map(|e| e.rms);
+    std::fs::create_dir_all(cache_dir)
+        .with_context(|| format!("cannot create {}", cache_dir.display()))?;
+    raystage_engine::output::write_atomic(&path, &raystage_engine::output::encode_pfm(&film))
+        .map_err(anyhow::Error::msg)?;
+    if let Some(est) = estimated {
+        std::fs::write(&meta, format!("{est:e}\n"))?;
+    }
+    Ok(Reference {
+        film,
+        estimated,
+        source: format!("{} (rendered in {seconds:.1} s)", path.display()),
+    })
+}
+
+/// Reads a reference image: PFM as linear floats, anything else through `image` as value/255.
+pub fn read_reference(path: &Path) -> Result<Film> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pfm"))
+    {
+        return read_pfm(path);
+    }
+    let img = image::open(path)
+        .with_context(|| format!("cannot read {}", path.display()))?
+        .to_rgb32f();
+    Ok(Film {
+        width: img.width(),
+        height: img.height(),
+        pixels: img
+            .pixels()
+            .map(|p| raystage_core::Rgb::new(p[0].into(), p[1].into(), p[2].into()))
+            .collect(),
+    })
+}
+
+/// Reads a colour PFM (`PF`), either byte order, bottom row first.
+pub fn read_pfm(path: &Path) -> Result<Film> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut fields = Vec::new();
+    let mut at = 0;
+    while fields.len() < 4 {
+        while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        let start = at;
+        while at < bytes.len() && !bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        ensure!(at > start, "{}: truncated PFM header", path.display());
+        fields.push(String::from_utf8_lossy(&bytes[start..at]).into_owned());
+    }
+    at += 1; // the single whitespace byte after the scale
+    ensure!(fields[0] == "PF", "{}: not a colour PFM", path.display());
+    let w: u32 = fields[1].parse().context("PFM width")?;
+    let h: u32 = fields[2].parse().context("PFM height")?;
+    let scale: f64 = fields[3].parse().context("PFM scale")?;
+    let little = scale < 0.0;
+    let n = w as usize * h as usize;
+    ensure!(
+        bytes.len() >= at + n * 12,
+        "{}: PFM data is truncated",
+        path.display()
+    );
+    let mut pixels = vec![raystage_core::Rgb::ZERO; n];
+    for row in 0..h as usize {
+        let y = h as usize - 1 - row;
+        for x in 0..w as usize {
+            let mut c = [0.0; 3];
+            for (ch, v) in c.iter_mut().enumerate() {
+                let k = at + ((row * w as usize + x) * 3 + ch) * 4;
+                let b = [bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]];
+                *v = f64::from(if little {
+                    f32::from_le_bytes(b)
+                } else {
+                    f32::from_be_bytes(b)
+                });
+            }
+            pixels[y * w as usize + x] = raystage_core::Rgb::from_array(c);
+        }
+    }
+    Ok(Film {
+        width: w,
+        height: h,
+        pixels,
+    })
+}
+
+/// Least-squares slope of `ln y` against `ln x` (points with non-positive values left out).
+#[must_use]
+pub fn loglog_slope(points: &[(f64, f64)]) -> Option<f64> {
+    let p: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if p.len() < 2 {
+        return None;
+    }
+    let n = p.len() as f64;
+    let mx = p.iter().map(|q| q.0).sum::<f64>() / n;
+    let my = p.iter().map(|q| q.1).sum::<f64>() / n;
+    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = p.iter().map(|q| (q.0 - mx) * (q.0 - mx)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// Seconds a curve needs to reach `error`: log-log interpolation between the first two points
+/// that bracket it; `None` if it never gets there.
+#[must_use]
+pub fn time_to_error(points: &[Point], error: f64) -> Option<f64> {
+    if let Some(first) = points.first()
+        && first.rmse <= error
+    {
+        return Some(first.seconds);
+    }
+    points.windows(2).find_map(|w| {
+        let (a, b) = (w[0], w[1]);
+        (b.rmse <= error && a.rmse > error).then(|| {
+            let t = (error.ln() - a.rmse.ln()) / (b.rmse.ln() - a.rmse.ln());
+            (a.seconds.ln() + t * (b.seconds.ln() - a.seconds.ln())).exp()
+        })
+    })
+}
+
+fn color(kind: SamplerKind) -> &'static str {
+    match kind {
+        SamplerKind::Independent => "#d62728",
+        SamplerKind::Stratified => "#1f77b4",
+        SamplerKind::Sobol => "#2ca02c",
+    }
+}
+
+/// A log-log plot of RMSE (solid, dots) and estimated error (dashed) against seconds.
+#[must_use]
+pub fn svg_plot(title: &str, curves: &[Curve]) -> String {
+    let (w, h) = (640.0, 440.0);
+    let (l, r, t, b) = (70.0, 170.0, 40.0, 50.0);
+    let all: Vec<&Point> = curves.iter().flat_map(|c| &c.1).collect();
+    let xs = all.iter().map(|p| p.seconds).filter(|v| *v > 0.0);
+    let ys = all
+        .iter()
+        .flat_map(|p| [Some(p.rmse), p.estimated])
+        .flatten()
+        .filter(|v| *v > 0.0);
+    let lo_hi = |it: &mut dyn Iterator<Item = f64>| {
+        it.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v.log10()), b.max(v.log10()))
+        })
+    };
+    let (x0, x1) = lo_hi(&mut xs.into_iter());
+    let (y0, y1) = lo_hi(&mut ys.into_iter());
+    let (x0, x1) = (x0.floor(), x1.ceil().max(x0.floor() + 1.0));
+    let (y0, y1) = (y0.floor(), y1.ceil().max(y0.floor() + 1.0));
+    let px = |v: f64| l + (v.log10() - x0) / (x1 - x0) * (w - l - r);
+    let py = |v: f64| h - b - (v.log10() - y0) / (y1 - y0) * (h - t - b);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#,
+        (l + w - r) / 2.0,
+        escape(title)
+    );
+    // Decade grid and labels.
+    for k in x0 as i32..=x1 as i32 {
+        let x = px(10f64.powi(k));
+        let _ = writeln!(
+            s,
+            r##"<line x1="{x:.1}" y1="{t}" x2="{x:.1}" y2="{}" stroke="#ddd"/><text x="{x:.1}" y="{}" text-anchor="middle">1e{k}</text>"##,
+            h - b,
+            h - b + 16.0
+        );
+    }
+    for k in y0 as i32..=y1 as i32 {
+        let y = py(10f64.powi(k));
+        let _ = writeln!(
+            s,
+            r##"<line x1="{l}" y1="{y:.1}" x2="{}" y2="{y:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">1e{k}</text>"##,
+            w - r,
+            l - 6.0,
+            y + 4.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#,
+        w - l - r,
+        h - t - b
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">render time (s)</text>"#,
+        (l + w - r) / 2.0,
+        h - 12.0
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="16" y="{}" text-anchor="middle" transform="rotate(-90 16 {})">RMSE vs reference</text>"#,
+        (t + h - b) / 2.0,
+        (t + h - b) / 2.0
+    );
+    for (i, (kind, pts)) in curves.iter().enumerate() {
+        let c = color(*kind);
+        let line: Vec<String> = pts
+            .iter()
+            .filter(|p| p.seconds > 0.0 && p.rmse > 0.0)
+            .map(|p| format!("{:.1},{:.1}", px(p.seconds), py(p.rmse)))
+            .collect();
+        let _ = writeln!(
+            s,
+            r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="2"/>"#,
+            line.join(" ")
+        );
+        for p in pts.iter().filter(|p| p.seconds > 0.0 && p.rmse > 0.0) {
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{c}"><title>{kind} {} spp: {:.4} s, RMSE {:.3e}</title></circle>"#,
+                px(p.seconds),
+                py(p.rmse),
+                p.spp,
+                p.seconds,
+                p.rmse
+            );
+        }
+        let est: Vec<String> = pts
+            .iter()
+            .filter_map(|p| p.estimated.filter(|e| *e > 0.0).map(|e| (p.seconds, e)))
+            .map(|(x, e)| format!("{:.1},{:.1}", px(x), py(e)))
+            .collect();
+        if est.len() > 1 {
+            let _ = writeln!(
+                s,
+                r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="1" stroke-dasharray="4 3"/>"#,
+                est.join(" ")
+            );
+        }
+        let slope = loglog_slope(&pts.iter().map(|p| (p.seconds, p.rmse)).collect::<Vec<_>>());
+        let ly = t + 14.0 + 36.0 * i as f64;
+        let lx = w - r + 12.0;
+        let _ = writeln!(
+            s,
+            r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{c}" stroke-width="2"/><text x="{}" y="{}">{kind}</text><text x="{}" y="{}" font-size="11">slope {}</text>"#,
+            lx + 22.0,
+            lx + 28.0,
+            ly + 4.0,
+            lx + 28.0,
+            ly + 18.0,
+            slope.map_or("n/a".into(), |v| format!("{v:.2}"))
+        );
+    }
+    let ly = t + 14.0 + 36.0 * curves.len() as f64;
+    let lx = w - r + 12.0;
+    let _ = writeln!(
+        s,
+        r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="gray" stroke-dasharray="4 3"/><text x="{}" y="{}" font-size="11">estimated error</text>"#,
+        lx + 22.0,
+        lx + 28.0,
+        ly + 4.0
+    );
+    s.push_str("</svg>\n");
+    s
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The CSV: one row per render.
+#[must_use]
+pub fn csv(curves: &[Curve]) -> String {
+    let mut s = String::from(
+        "sampler,spp,seconds,rmse,rel_mse,estimated_error,estimated_rel_mse,estimated_over_measured\n",
+    );
+    for (_, pts) in curves {
+        for p in pts {
+            let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
+            let _ = writeln!(
+                s,
+                "{},{},{:.6},{:.6e},{:.6e},{},{},{}",
+                p.sampler,
+                p.spp,
+                p.seconds,
+                p.rmse,
+                p.rel_mse,
+                opt(p.estimated),
+                opt(p.estimated_rel_mse),
+                p.estimated
+                    .map_or(String::new(), |e| format!("{:.3}", e / p.rmse))
+            );
+        }
+    }
+    s
+}
+
+/// Writes the standard error of each pixel's mean of the engine's last run: PFM as linear
+/// values; PNG/PPM scaled so the 99th percentile is white.
+pub fn write_error_image(e: &Engine, path: &Path) -> Result<()> {
+    let stats = e
+        .resources()
+        .get::<PixelStats>()
+        .context("the run kept no per-pixel statistics (shading did not run)")?;
+    let mut film = stats.std_error_film();
+    let format =
+        raystage_engine::output::ImageFormat::from_path(path).map_err(anyhow::Error::msg)?;
+    let bytes = match format {
+        raystage_engine::output::ImageFormat::Pfm => raystage_engine::output::encode_pfm(&film),
+        other => {
+            let mut v: Vec<f64> = film.pixels.iter().map(|c| c.max_element()).collect();
+            v.sort_by(f64::total_cmp);
+            let p99 = v.get(v.len() * 99 / 100).copied().unwrap_or(0.0);
+            if p99 > 0.0 {
+                for c in &mut film.pixels {
+                    *c /= p99;
+                }
+            }
+            let q = raystage_engine::output::quantize_dither(&film, 256);
+            if other == raystage_engine::output::ImageFormat::Png {
+                raystage_engine::output::encode_png(&q).map_err(anyhow::Error::msg)?
+            } else {
+                raystage_engine::output::encode_ppm(&q)
+            }
+        }
+    };
+    raystage_engine::output::write_atomic(path, &bytes).map_err(anyhow::Error::msg)
+}
+
+/// The measurements of one scene: the reference, then each sampler's curve.
+pub fn converge(args: &ConvergeArgs) -> Result<(Reference, Vec<Curve>)> {
+    ensure!(!args.spp.is_empty(), "--spp needs at least one count");
+    ensure!(
+        !args.sampler.is_empty(),
+        "--sampler needs at least one sampler"
+    );
+    let reference = match &args.reference {
+        Some(p) => Reference {
+            film: read_reference(p)?,
+            estimated: None,
+            source: p.display().to_string(),
+        },
+        None => auto_reference(
+            &args.scene,
+            args.size,
+            args.reference_sampler,
+            args.reference_spp,
+            &args.cache_dir,
+        )?,
+    };
+    let mut e = load(&args.scene, args.size)?;
+    let mut curves = Vec::new();
+    for &kind in &args.sampler {
+        let mut pts = Vec::new();
+        for &spp in &args.spp {
+            if spp == 0 {
+                bail!("--spp counts must be at least 1");
+            }
+            pts.push(measure(&mut e, kind, spp, &reference.film)?);
+        }
+        curves.push((kind, pts));
+    }
+    Ok((reference, curves))
+}
+
+/// `raystage converge`.
+pub fn run(args: &ConvergeArgs) -> Result<()> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().context("cannot start worker threads")?;
+    let (reference, curves) = pool.install(|| converge(args))?;
+    let stem = args
+        .scene
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    let csv_path = args
+        .csv
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("target/converge").join(format!("{stem}.csv")));
+    let svg_path = args
+        .svg
+        .clone()
+        .unwrap_or_else(|| csv_path.with_extension("svg"));
+    for p in [&csv_path, &svg_path] {
+        if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+        }
+    }
+    std::fs::write(&csv_path, csv(&curves))
+        .with_context(|| format!("cannot write {}", csv_path.display()))?;
+    let title = args.title.clone().unwrap_or_else(|| {
+        args.scene
+            .file_name()
+            .map_or(stem.clone(), |s| s.to_string_lossy().into_owned())
+    });
+    std::fs::write(&svg_path, svg_plot(&title, &curves))
+        .with_context(|| format!("cannot write {}", svg_path.display()))?;
+    println!("reference: {}", reference.source);
+    if let Some(r) = reference.estimated {
+        println!("reference estimated error: {r:.3e}");
+    }
+    println!(
+        "{:<12} {:>6} {:>10} {:>11} {:>11} {:>11} {:>8}",
+        "sampler", "spp", "seconds", "RMSE", "relMSE", "estimated", "est/RMSE"
+    );
+    for (_, pts) in &curves {
+        for p in pts {
+            println!(
+                "{:<12} {:>6} {:>10.4} {:>11.3e} {:>11.3e} {:>11} {:>8}",
+                p.sampler.name(),
+                p.spp,
+                p.seconds,
+                p.rmse,
+                p.rel_mse,
+                p.estimated.map_or("-".into(), |v| format!("{v:.3e}")),
+                p.estimated
+                    .map_or("-".into(), |v| format!("{:.2}", v / p.rmse))
+            );
+        }
+    }
+    println!("slopes (least squares in log-log):");
+    for (kind, pts) in &curves {
+        let by_time = loglog_slope(&pts.iter().map(|p| (p.seconds, p.rmse)).collect::<Vec<_>>());
+        let by_spp = loglog_slope(
+            &pts.iter()
+                .map(|p| (f64::from(p.spp), p.rmse))
+                .collect::<Vec<_>>(),
+        );
+        let f = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.3}"));
+        println!(
+            "  {:<12} RMSE vs seconds {:>7}   RMSE vs spp {:>7}",
+            kind.name(),
+            f(by_time),
+            f(by_spp)
+        );
+    }
+    // The error every curve reaches: the largest of the curves' smallest errors.
+    let target = curves
+        .iter()
+        .filter_map(|(_, p)| p.iter().map(|q| q.rmse).reduce(f64::min))
+        .reduce(f64::max);
+    if let Some(target) = target {
+        println!("time to reach RMSE {target:.3e}:");
+        for (kind, pts) in &curves {
+            println!(
+                "  {:<12} {}",
+                kind.name(),
+                time_to_error(pts, target).map_or("not reached".into(), |t| format!("{t:.4} s"))
+            );
+        }
+    }
+    println!("wrote {} and {}", csv_path.display(), svg_path.display());
+    Ok(())
+}
