@@ -166,6 +166,24 @@ fn build_bvh_runs_once_there_are_enough_objects() {
         }
     }
     assert!(with_bvh.pixels.iter().all(|p| p.is_finite()));
+    // Its dump: statistics and a heat map of traversal cost.
+    let out = dir.join("dump");
+    let o = raystage(&[
+        "stage",
+        "build-bvh",
+        path.to_str().unwrap(),
+        "--dump",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stats = std::fs::read_to_string(out.join("bvh.txt")).unwrap();
+    assert!(
+        stats.contains("bounded primitives 20")
+            && stats.contains("SAH cost")
+            && stats.contains("leaf sizes"),
+        "{stats}"
+    );
+    assert!(image::open(out.join("traversal-cost.png")).is_ok());
 }
 
 fn counters_of(name: &str, modes: Modes) -> (Counters, Film) {

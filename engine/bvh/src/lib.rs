@@ -28,6 +28,6 @@ pub use build::MAX_DEPTH;
 pub use node::{BuildError, TriangleBvh};
 pub use ray::Ray;
 pub use stats::BvhStats;
-pub use top_level::Bvh;
+pub use top_level::{Bvh, TopLevelStats};
 pub use traverse::{TraversalCounters, TriHit};
 pub use triangle::{intersect_triangle, triangle_is_valid};

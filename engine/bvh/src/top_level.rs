@@ -19,6 +19,23 @@ struct Node2 {
     count: u32,
 }
 
+/// What [`Bvh::stats`] reports.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TopLevelStats {
+    /// Nodes (inner and leaves).
+    pub nodes: usize,
+    /// Leaves.
+    pub leaves: usize,
+    /// Longest root-to-leaf path in nodes.
+    pub max_depth: usize,
+    /// SAH cost relative to the root box (node visits cost 1, primitive tests 1).
+    pub sah_cost: f64,
+    /// `leaf_size_histogram[k]` = leaves with k primitives.
+    pub leaf_size_histogram: Vec<usize>,
+    /// Bytes of nodes and the primitive order.
+    pub bytes_total: usize,
+}
+
 /// A BVH over primitive boxes; see [`Bvh::build`].
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
@@ -77,6 +94,44 @@ impl Bvh {
             }
         }
         bvh
+    }
+
+    /// Structure statistics: nodes, leaves, depth, SAH cost, leaf sizes, bytes.
+    #[must_use]
+    pub fn stats(&self) -> TopLevelStats {
+        let mut st = TopLevelStats {
+            nodes: self.nodes.len(),
+            ..TopLevelStats::default()
+        };
+        if self.nodes.is_empty() {
+            return st;
+        }
+        let area = |n: &Node2| {
+            let d = Vec3::from_array(n.max) - Vec3::from_array(n.min);
+            f64::from(d.x * d.y + d.y * d.z + d.z * d.x)
+        };
+        let root = area(&self.nodes[0]).max(f64::MIN_POSITIVE);
+        let mut stack = vec![(0usize, 1usize)];
+        while let Some((i, depth)) = stack.pop() {
+            let n = &self.nodes[i];
+            st.max_depth = st.max_depth.max(depth);
+            let rel = area(n) / root;
+            if n.count > 0 {
+                st.leaves += 1;
+                st.sah_cost += rel * f64::from(n.count);
+                let k = n.count as usize;
+                if st.leaf_size_histogram.len() <= k {
+                    st.leaf_size_histogram.resize(k + 1, 0);
+                }
+                st.leaf_size_histogram[k] += 1;
+            } else {
+                st.sah_cost += rel;
+                stack.push((n.first as usize, depth + 1));
+                stack.push((n.first as usize + 1, depth + 1));
+            }
+        }
+        st.bytes_total = self.nodes.len() * std::mem::size_of::<Node2>() + self.order.len() * 4;
+        st
     }
 
     /// Number of primitives in the tree.

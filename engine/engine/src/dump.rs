@@ -268,10 +268,24 @@ pub fn dump_top_level(resources: &Resources, dir: &Path) -> Result<Vec<PathBuf>,
         std::fs::write(
             &p,
             format!(
-                "top-level BVH\nbounded primitives {}\nunbounded (outside) {}\nbuild {:.3} ms\n",
+                "top-level BVH\nbounded primitives {}\nunbounded (outside) {}\nbuild {:.3} ms\n\
+                 nodes {} leaves {} max depth {}\nSAH cost {:.3}\nbytes {}\n\
+                 leaf sizes (primitives:leaves) {}\n",
                 s.bounded,
                 s.unbounded,
-                s.build_seconds * 1e3
+                s.build_seconds * 1e3,
+                s.nodes,
+                s.leaves,
+                s.max_depth,
+                s.sah_cost,
+                s.bytes,
+                s.leaf_sizes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, n)| **n > 0)
+                    .map(|(k, n)| format!("{k}:{n}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
             ),
         )
         .map_err(|e| format!("cannot write {}: {e}", p.display()))?;

@@ -40,6 +40,18 @@ pub struct TopLevelSummary {
     pub unbounded: usize,
     /// Build time in seconds.
     pub build_seconds: f64,
+    /// Nodes of the tree.
+    pub nodes: usize,
+    /// Leaves.
+    pub leaves: usize,
+    /// Longest root-to-leaf path.
+    pub max_depth: usize,
+    /// SAH cost relative to the root box.
+    pub sah_cost: f64,
+    /// `leaf_sizes[k]` = leaves holding k primitives.
+    pub leaf_sizes: Vec<usize>,
+    /// Bytes of the tree.
+    pub bytes: usize,
 }
 
 /// f32 boxes that contain the f64 ones, widened so that the f32 rounding of a ray cannot make
@@ -92,20 +104,25 @@ impl SceneGeometry {
             }
         }
         let bvh = raystage_bvh::Bvh::build(&conservative_boxes(&boxes));
+        let build_seconds = start.elapsed().as_secs_f64();
+        let st = bvh.stats();
         let summary = TopLevelSummary {
             bounded: refs.len(),
             unbounded: unbounded.len(),
-            build_seconds: 0.0,
+            build_seconds,
+            nodes: st.nodes,
+            leaves: st.leaves,
+            max_depth: st.max_depth,
+            sah_cost: st.sah_cost,
+            leaf_sizes: st.leaf_size_histogram,
+            bytes: st.bytes_total,
         };
         self.top = Some(TopLevel {
             bvh,
             refs,
             unbounded,
         });
-        TopLevelSummary {
-            build_seconds: start.elapsed().as_secs_f64(),
-            ..summary
-        }
+        summary
     }
 
     /// Whether queries go through a top-level BVH.
