@@ -109,8 +109,8 @@ impl SceneTables {
     }
 }
 
-/// Gathers every entity's component `T` (a [`raystage_core::Shape`]) into one monomorphic
-/// shape table of kind `kind`: the body of a plugin's `gather-*` stage.
+/// Gathers every entity's component `T` (itself a [`raystage_core::Shape`]) into one
+/// monomorphic shape table of kind `kind`: the body of a plugin's `gather-*` stage.
 pub fn gather_shapes<T>(
     cx: &mut crate::StageContext<'_>,
     kind: &'static str,
@@ -118,12 +118,28 @@ pub fn gather_shapes<T>(
 where
     T: raystage_core::Shape + hecs::Component + Clone,
 {
+    gather_shapes_with::<T, T>(cx, kind, |c| Ok(c.clone()))
+}
+
+/// Like [`gather_shapes`] for a component `C` that is turned into a prepared shape `S`
+/// (normalised normals, precomputed frames). `prepare`'s error becomes the stage's: scene
+/// files were validated at load, but worlds built in code reach this check first.
+pub fn gather_shapes_with<C, S>(
+    cx: &mut crate::StageContext<'_>,
+    kind: &'static str,
+    prepare: fn(&C) -> Result<S, String>,
+) -> Result<(), crate::StageError>
+where
+    C: hecs::Component + Clone,
+    S: raystage_core::Shape,
+{
     let tables = cx
         .resources
         .get_mut::<SceneTables>()
         .ok_or_else(|| crate::StageError::new("index-objects did not run"))?;
-    let mut table = raystage_core::ShapeTable::<T>::new(kind);
-    for (e, shape) in tables.entities_with::<T>(cx.world) {
+    let mut table = raystage_core::ShapeTable::<S>::new(kind);
+    for (e, component) in tables.entities_with::<C>(cx.world) {
+        let shape = prepare(&component).map_err(crate::StageError::new)?;
         table.push(shape, tables.object_of(e));
     }
     tables.shape_sets.push(Box::new(table));

@@ -118,19 +118,9 @@ impl Plugin for PlanePlugin {
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    use raystage_engine::SceneTables;
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
-    let mut table = raystage_core::ShapeTable::<PlaneShape>::new("plane");
-    for (e, plane) in tables.entities_with::<Plane>(cx.world) {
-        let shape = PlaneShape::try_new(&plane)
-            .ok_or_else(|| StageError::new("plane normal must be non-zero"))?;
-        table.push(shape, tables.object_of(e));
-    }
-    tables.shape_sets.push(Box::new(table));
-    Ok(())
+    raystage_engine::tables::gather_shapes_with(cx, "plane", |p: &Plane| {
+        PlaneShape::try_new(p).ok_or_else(|| "plane normal must be non-zero".to_string())
+    })
 }
 
 #[cfg(test)]

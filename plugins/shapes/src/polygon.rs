@@ -14,7 +14,7 @@ use raystage_core::float::{difference_of_products, gamma};
 use raystage_core::validate::check_point;
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -258,18 +258,7 @@ impl Plugin for PolygonPlugin {
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
-    let mut table = raystage_core::ShapeTable::<PolygonShape>::new("polygon");
-    for (e, poly) in tables.entities_with::<Polygon>(cx.world) {
-        // Scene files were validated at load; worlds built in code are checked here.
-        let shape = PolygonShape::try_new(&poly).map_err(StageError::new)?;
-        table.push(shape, tables.object_of(e));
-    }
-    tables.shape_sets.push(Box::new(table));
-    Ok(())
+    raystage_engine::tables::gather_shapes_with(cx, "polygon", PolygonShape::try_new)
 }
 
 #[cfg(test)]

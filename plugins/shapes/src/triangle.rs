@@ -6,7 +6,7 @@ use raystage_core::float::{difference_of_products, gamma};
 use raystage_core::validate::check_point;
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -277,18 +277,7 @@ impl Plugin for TrianglePlugin {
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
-    let mut table = raystage_core::ShapeTable::<TriangleShape>::new("triangle");
-    for (e, tri) in tables.entities_with::<Triangle>(cx.world) {
-        // Scene files were validated at load; worlds built in code are checked here.
-        let shape = TriangleShape::try_new(&tri).map_err(StageError::new)?;
-        table.push(shape, tables.object_of(e));
-    }
-    tables.shape_sets.push(Box::new(table));
-    Ok(())
+    raystage_engine::tables::gather_shapes_with(cx, "triangle", TriangleShape::try_new)
 }
 
 #[cfg(test)]
