@@ -481,7 +481,8 @@ mod tests {
         let cases: &[(&[u8], &str)] = &[
             (b"P3\n0 1\n255\n", "zero size"),
             (b"P3\n2 2\n255\n1 2 3\n", "truncated"),
-            (b"P6\n99999 99999\n255\n\x00", "truncated"),
+            (b"P6\n4000 4000\n255\n\x00", "truncated"),
+            (b"P6\n99999 99999\n255\n\x00", "at most"),
             (b"P3\n1 1\n0\n0 0 0\n", "maxval"),
             (b"P3\n1 1\n70000\n0 0 0\n", "maxval"),
             (b"P3\n1 1\n15\n16 0 0\n", "> maxval"),
