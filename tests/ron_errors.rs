@@ -120,3 +120,19 @@ fn missing_camera_is_a_clear_error() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no entity has a Camera component"), "{err}");
 }
+
+#[test]
+fn impossible_settings_are_errors_at_load_with_a_location() {
+    check(
+        "no-pixels",
+        "Scene(\n    version: 1,\n    settings: (width: 0, height: 8),\n    entities: [],\n)\n",
+        3,
+        "has no pixels",
+    );
+    check(
+        "huge",
+        "Scene(\n    version: 1,\n    settings: (width: 100000, height: 100000),\n    entities: [],\n)\n",
+        3,
+        "would not fit in memory",
+    );
+}

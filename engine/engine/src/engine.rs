@@ -778,6 +778,15 @@ enum FilmSource {
 /// 2^28 pixels is 6 GiB, a quarter of the machines this runs on.
 pub const MAX_PIXELS: u64 = 1 << 28;
 
+/// Checks settings that make rendering impossible (no pixels, a film too large for memory,
+/// sample counts out of range); scene files are checked with this when they load.
+pub fn validate_settings(s: &RenderSettings) -> Result<(), String> {
+    check_settings(s).map_err(|e| match e {
+        EngineError::Settings(m) => m,
+        other => other.to_string(),
+    })
+}
+
 fn check_settings(s: &RenderSettings) -> Result<(), EngineError> {
     let err = |m: String| Err(EngineError::Settings(m));
     if s.width == 0 || s.height == 0 {

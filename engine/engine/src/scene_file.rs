@@ -57,8 +57,14 @@ fn positioned(
     de: &ron::de::Deserializer<'_>,
     e: ron::Error,
 ) -> SceneError {
-    // The deserializer's remaining input tells where parsing stopped.
-    let consumed = text.len() - de.remainder().len();
+    // The deserializer's remaining input tells where parsing stopped. Settings are checked
+    // once their whole block is read, so point at the block's `settings:` key instead.
+    let mut consumed = text.len() - de.remainder().len();
+    if e.to_string().contains("invalid settings")
+        && let Some(at) = find_key(&text[..consumed.min(text.len())], "settings")
+    {
+        consumed = at;
+    }
     let before = &text[..consumed.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
@@ -68,6 +74,22 @@ fn positioned(
         column,
         message: describe(&e),
     }
+}
+
+/// Byte offset of the last `key:` (outside comments, roughly) in `text`.
+fn find_key(text: &str, key: &str) -> Option<usize> {
+    let mut found = None;
+    let mut from = 0;
+    while let Some(i) = text[from..].find(key) {
+        let at = from + i;
+        let rest = text[at + key.len()..].trim_start();
+        let line_start = text[..at].rfind('\n').map_or(0, |p| p + 1);
+        if rest.starts_with(':') && !text[line_start..at].contains("//") {
+            found = Some(at);
+        }
+        from = at + key.len();
+    }
+    found
 }
 
 fn describe(e: &ron::Error) -> String {
@@ -121,7 +143,12 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
                     }
                     version = Some(v);
                 }
-                "settings" => settings = Some(map.next_value::<RenderSettings>()?),
+                "settings" => {
+                    let value = map.next_value::<RenderSettings>()?;
+                    crate::engine::validate_settings(&value)
+                        .map_err(|m| de::Error::custom(format!("invalid settings: {m}")))?;
+                    settings = Some(value);
+                }
                 "entities" => {
                     if version.is_none() {
                         return Err(de::Error::custom(
