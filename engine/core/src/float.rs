@@ -25,7 +25,7 @@ pub fn difference_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
 /// Moves a hit point `p` with per-axis error bound `p_err` off its surface (geometric normal
 /// `n`) to the side that `w` leaves towards, so that a ray spawned there cannot re-hit the
 /// surface it starts on. The offset is the error box's extent along `n`, rounded away.
-#[inline]
+#[inline(always)]
 #[must_use]
 pub fn offset_ray_origin(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DVec3 {
     debug_assert!(

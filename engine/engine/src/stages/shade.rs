@@ -377,10 +377,12 @@ impl Shader<'_> {
             light.position
         };
         let to_light = target - s.p;
-        // Lambert on the shading normal (equal to `n` for every flat legacy shape).
-        let b = s.shading_n.dot(to_light.normalize_or_zero());
+        // Lambert on the shading normal (equal to `n` for every flat legacy shape). The sign
+        // test needs only the dot product; the length is taken after the shadow ray, so the
+        // square root and division overlap with it instead of delaying the branch.
+        let dot = s.shading_n.dot(to_light);
         let c = s.n.dot(d);
-        if (b < 0.0) == (c < 0.0) {
+        if (dot < 0.0) == (c < 0.0) {
             return 0.0; // the light is on the other side from the viewer
         }
         let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light);
@@ -389,9 +391,13 @@ impl Shader<'_> {
             .geometry
             .occluded(&Ray::new(origin, target - origin), SHADOW_T_MAX)
         {
-            0.0
+            return 0.0;
+        }
+        let len = to_light.length();
+        if len > 0.0 && len.is_finite() {
+            (dot / len).abs()
         } else {
-            b.abs()
+            0.0
         }
     }
 
