@@ -5,7 +5,7 @@ use crate::{Need, Phase, SceneGeometry, Stage, StageContext, StageError};
 
 /// Below this many bounded primitives a linear scan beats BVH traversal (measured in
 /// BENCHMARKS.md), so the stage is skipped.
-pub const MIN_PRIMITIVES: usize = 8;
+pub const MIN_PRIMITIVES: usize = 6;
 
 /// The stage.
 #[must_use]

@@ -6,7 +6,7 @@
 //! | extract | `extract-camera` | the camera's image-plane frame |
 //! | extract | `extract-lights` | lights in file order |
 //! | accelerate | `link` | materials from surfaces and texture bindings; [`crate::SceneGeometry`] |
-//! | accelerate | `build-bvh` | top-level BVH over bounded primitives (8 or more) |
+//! | accelerate | `build-bvh` | top-level BVH over bounded primitives (6 or more) |
 //! | generate | `camera-rays` | one ray per sample |
 //! | cast | `cast` | closest hit of each camera ray |
 //! | shade | `shade` | the legacy shading model |
