@@ -185,9 +185,24 @@ impl SceneGeometry {
     /// Tests one primitive; replaces `best` and returns true if it is closer.
     #[inline]
     fn offer(&self, s: u32, p: u32, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) -> bool {
-        let set = &self.sets[s as usize];
+        self.offer_with(s, p, t_max, best, |set, limit| {
+            set.intersect_prim(p, ray, limit)
+        })
+    }
+
+    /// [`SceneGeometry::offer`] with the primitive test given (plain or counted).
+    #[inline]
+    fn offer_with(
+        &self,
+        s: u32,
+        p: u32,
+        t_max: f64,
+        best: &mut Option<SceneHit>,
+        intersect: impl FnOnce(&dyn ShapeSet, f64) -> Option<ShapeHit>,
+    ) -> bool {
+        let set = &*self.sets[s as usize];
         let limit = best.map_or(t_max, |b| next_up(b.hit.t));
-        let Some(h) = set.intersect_prim(p, ray, limit) else {
+        let Some(h) = intersect(set, limit) else {
             return false;
         };
         let object = set.object(p);
@@ -217,22 +232,9 @@ impl SceneGeometry {
         }
         let mut best: Option<SceneHit> = None;
         let offer = |s: u32, p: u32, best: &mut Option<SceneHit>, cost: &mut TraversalCost| {
-            let set = &self.sets[s as usize];
-            let limit = best.map_or(t_max, |b| next_up(b.hit.t));
-            let Some(h) = set.intersect_prim_counted(p, ray, limit, cost) else {
-                return false;
-            };
-            let object = set.object(p);
-            let win = better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max);
-            if win {
-                *best = Some(SceneHit {
-                    set: s,
-                    prim: p,
-                    object,
-                    hit: h,
-                });
-            }
-            win
+            self.offer_with(s, p, t_max, best, |set, limit| {
+                set.intersect_prim_counted(p, ray, limit, cost)
+            })
         };
         match &self.top {
             Some(top) => {
