@@ -516,6 +516,25 @@ mod tests {
     }
 
     #[test]
+    fn jpeg_decodes() {
+        // A flat mid-grey 16x16 JPEG: lossy, but a flat block decodes to within a level or two.
+        let mut buf = Vec::new();
+        let img = image::RgbImage::from_pixel(16, 16, image::Rgb([128, 128, 128]));
+        img.write_to(
+            &mut std::io::Cursor::new(&mut buf),
+            image::ImageFormat::Jpeg,
+        )
+        .unwrap();
+        let d = ImageData::decode(&buf).unwrap();
+        assert_eq!((d.width(), d.height()), (16, 16));
+        let c = d.texel(8, 8);
+        assert!(
+            (c - Rgb::splat(128.0 / 255.0)).abs().max_element() < 3.0 / 255.0,
+            "{c}"
+        );
+    }
+
+    #[test]
     fn sphere_directions_pick_the_legacy_texel() {
         let (w, h) = (8, 4);
         let t = ImageTexture::new(coded(w, h), 1.0);
