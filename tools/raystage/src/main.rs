@@ -281,11 +281,14 @@ fn bench_rays(
         r.stats.max_depth,
         r.stats.sah_cost
     );
+    // Best of the runs too: raybench.py reports Embree's best, so compare like with like.
+    let best = r.cast_runs.iter().copied().fold(f64::INFINITY, f64::min);
     println!(
-        "{} rays, {:.2} Mrays/s (median of {}), {:.2}% hit",
+        "{} rays, {:.2} Mrays/s (median of {}), best {:.2} Mrays/s, {:.2}% hit",
         rays.len(),
         r.mrays_per_sec,
         r.cast_runs.len(),
+        rays.len() as f64 / best / 1e6,
         r.hit_fraction * 100.0
     );
     if let Some(h) = hits {
