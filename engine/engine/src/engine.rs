@@ -1,20 +1,25 @@
 //! Building an engine from plugins, and running its plan.
 
+mod settings_check;
+mod tile_loop;
+
+use settings_check::check_settings;
+pub use settings_check::{MAX_PIXELS, validate_settings};
+use tile_loop::FilmSource;
+
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hecs::World;
-use rayon::prelude::*;
 use raystage_core::{RenderSettings, Validate};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::frame::{CaptureBuffers, FrameCapture, TILE_HEIGHT, TILE_WIDTH};
 use crate::stage::{PlanInput, StageFn, TileFn};
 use crate::{
-    ComponentRegistry, Counters, EngineError, Film, FrameContext, Phase, Plan, Plugin, Resources,
-    SceneError, Stage, StageContext, Tile,
+    ComponentRegistry, Counters, EngineError, Film, Phase, Plan, Plugin, Resources, SceneError,
+    Stage, StageContext,
 };
 
 /// Progress callback: `(tiles done, tiles total)`.
@@ -607,240 +612,4 @@ impl Engine {
             seconds: t.elapsed().as_secs_f64(),
         })
     }
-
-    fn run_tiles(
-        &self,
-        tile_stages: &[(usize, TileFn)],
-        film_from: Option<FilmSource>,
-    ) -> (
-        Option<Film>,
-        Vec<Duration>,
-        Counters,
-        Option<FrameCapture>,
-        Option<crate::error_estimate::PixelStats>,
-    ) {
-        let (w, h) = (self.settings.width, self.settings.height);
-        let spp = self.settings.samples_per_pixel();
-        let modes = self.modes;
-        let frame = FrameContext {
-            settings: &self.settings,
-            resources: &self.resources,
-            spp,
-            modes,
-        };
-        let mut film = Film::new(w, h);
-        let bands = h.div_ceil(TILE_HEIGHT) as u64;
-        let done = std::sync::atomic::AtomicU64::new(0);
-        let progress = self.progress.clone();
-        let band_len = (w * TILE_HEIGHT) as usize;
-        let n = tile_stages.len();
-        type BandResult = (
-            Vec<Duration>,
-            Counters,
-            Option<CaptureBuffers>,
-            Vec<crate::error_estimate::PixelAccumulator>,
-        );
-        let results: Vec<BandResult> = film
-            .pixels
-            .par_chunks_mut(band_len.max(1))
-            .enumerate()
-            .map(|(band, out)| {
-                let mut tile = Tile::new(w, spp);
-                if modes.capture {
-                    tile.capture = Some(Box::default());
-                }
-                let mut band_capture = modes.capture.then(CaptureBuffers::default);
-                let mut times = vec![Duration::ZERO; n];
-                let y0 = band as u32 * TILE_HEIGHT;
-                let th = TILE_HEIGHT.min(h - y0);
-                let band_pixels = (w * th) as usize;
-                let mut band_stats =
-                    vec![crate::error_estimate::PixelAccumulator::default(); band_pixels];
-                let mut x0 = 0;
-                while x0 < w {
-                    let tw = TILE_WIDTH.min(w - x0);
-                    tile.reset(x0, y0, tw, th);
-                    for (k, (_, f)) in tile_stages.iter().enumerate() {
-                        let t = Instant::now();
-                        f(&frame, &mut tile);
-                        times[k] += t.elapsed();
-                    }
-                    let src = match film_from {
-                        Some(FilmSource::Pixels) => &tile.pixels,
-                        Some(FilmSource::Samples) => &tile.samples,
-                        None => &tile.pixels,
-                    };
-                    let at = |i: usize| {
-                        let (x, y) = tile.pixel_xy(i);
-                        ((y - y0) * w + x) as usize
-                    };
-                    crate::error_estimate::accumulate_tile(&tile, &mut band_stats, at);
-                    if film_from.is_some() {
-                        debug_assert_eq!(src.len(), tile.pixel_count());
-                        for (i, c) in src.iter().enumerate() {
-                            out[at(i)] = *c;
-                        }
-                    }
-                    if let (Some(band), Some(t)) = (&mut band_capture, &tile.capture) {
-                        scatter(&mut band.depth, &t.depth, band_pixels, f32::INFINITY, at);
-                        scatter(&mut band.normal, &t.normal, band_pixels, [0.0; 3], at);
-                        scatter(&mut band.object, &t.object, band_pixels, -1, at);
-                        scatter(&mut band.direct, &t.direct, band_pixels, [0.0; 3], at);
-                        scatter(
-                            &mut band.light_samples,
-                            &t.light_samples,
-                            band_pixels,
-                            0,
-                            at,
-                        );
-                        scatter(
-                            &mut band.reflection_depth,
-                            &t.reflection_depth,
-                            band_pixels,
-                            0,
-                            at,
-                        );
-                        scatter(&mut band.variance, &t.variance, band_pixels, 0.0, at);
-                    }
-                    x0 += tw;
-                }
-                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if let Some(p) = &progress {
-                    p(d, bands);
-                }
-                (times, tile.counters, band_capture, band_stats)
-            })
-            .collect();
-        let shaded = tile_stages
-            .iter()
-            .any(|(i, _)| self.stages[*i].writes.contains(&"sample-radiance"));
-        let mut stats = shaded.then(|| crate::error_estimate::PixelStats {
-            width: w,
-            height: h,
-            pixels: Vec::with_capacity(w as usize * h as usize),
-        });
-        let mut times = vec![Duration::ZERO; n];
-        let mut counters = Counters::default();
-        let mut capture = modes.capture.then(|| FrameCapture {
-            width: w,
-            height: h,
-            ..FrameCapture::default()
-        });
-        for (tb, cb, band, band_stats) in results {
-            if let Some(s) = &mut stats {
-                s.pixels.extend(band_stats);
-            }
-            for (a, b) in times.iter_mut().zip(tb) {
-                *a += b;
-            }
-            counters.add(&cb);
-            if let (Some(frame), Some(band)) = (&mut capture, band) {
-                let b = &mut frame.buffers;
-                b.depth.extend(band.depth);
-                b.normal.extend(band.normal);
-                b.object.extend(band.object);
-                b.direct.extend(band.direct);
-                b.light_samples.extend(band.light_samples);
-                b.reflection_depth.extend(band.reflection_depth);
-                b.variance.extend(band.variance);
-            }
-        }
-        (film_from.map(|_| film), times, counters, capture, stats)
-    }
-}
-
-/// Copies a tile's per-pixel buffer into its band's, allocating the band's on first use.
-fn scatter<T: Copy>(
-    band: &mut Vec<T>,
-    tile: &[T],
-    len: usize,
-    empty: T,
-    at: impl Fn(usize) -> usize,
-) {
-    if tile.is_empty() {
-        return;
-    }
-    if band.is_empty() {
-        band.resize(len, empty);
-    }
-    for (i, v) in tile.iter().enumerate() {
-        band[at(i)] = *v;
-    }
-}
-
-#[derive(Clone, Copy)]
-enum FilmSource {
-    Pixels,
-    Samples,
-}
-
-/// Largest image the engine accepts, in pixels: the float film takes 24 bytes a pixel, so
-/// 2^28 pixels is 6 GiB, a quarter of the machines this runs on.
-pub const MAX_PIXELS: u64 = 1 << 28;
-
-/// Checks settings that make rendering impossible (no pixels, a film too large for memory,
-/// sample counts out of range); scene files are checked with this when they load.
-pub fn validate_settings(s: &RenderSettings) -> Result<(), String> {
-    check_settings(s).map_err(|e| match e {
-        EngineError::Settings(m) => m,
-        other => other.to_string(),
-    })
-}
-
-fn check_settings(s: &RenderSettings) -> Result<(), EngineError> {
-    let err = |m: String| Err(EngineError::Settings(m));
-    if s.width == 0 || s.height == 0 {
-        return err(format!(
-            "resolution {}x{} has no pixels; width and height must be >= 1",
-            s.width, s.height
-        ));
-    }
-    let pixels = u64::from(s.width) * u64::from(s.height);
-    if pixels > MAX_PIXELS {
-        return err(format!(
-            "resolution {}x{} is {pixels} pixels; the limit is {MAX_PIXELS} (the film would not fit in memory)",
-            s.width, s.height
-        ));
-    }
-    if s.supersample == 0 || s.supersample > 256 {
-        return err(format!(
-            "supersample {} must be in 1..=256 (N x N samples per pixel)",
-            s.supersample
-        ));
-    }
-    if let Some(n) = s.samples
-        && (n == 0 || n > raystage_core::sampler::MAX_SOBOL_SAMPLES)
-    {
-        return err(format!(
-            "samples {n} must be in 1..={} (samples per pixel with random positions)",
-            raystage_core::sampler::MAX_SOBOL_SAMPLES
-        ));
-    }
-    if !(2..=65536).contains(&s.levels) {
-        return err(format!(
-            "levels {} must be in 2..=65536 (256 = 8 bit)",
-            s.levels
-        ));
-    }
-    if s.recursion > 1000 {
-        return err(format!("recursion {} must be at most 1000", s.recursion));
-    }
-    if let Some(o) = &s.occlusion {
-        if o.samples == 0 || o.samples > 4096 {
-            return err(format!(
-                "occlusion samples {} must be in 1..=4096",
-                o.samples
-            ));
-        }
-        if !(o.radius.is_finite() && o.radius > 0.0) {
-            return err(format!(
-                "occlusion radius {} must be a finite number > 0",
-                o.radius
-            ));
-        }
-    }
-    if !(s.ambient.is_finite() && s.ambient.cmpge(glam::DVec3::ZERO).all()) {
-        return err(format!("ambient {} must be finite and >= 0", s.ambient));
-    }
-    Ok(())
 }
