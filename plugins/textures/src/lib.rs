@@ -8,6 +8,7 @@
 
 pub mod checker;
 pub mod image;
+pub mod image_data;
 pub mod solid;
 
 pub use checker::{Checker, CheckerPlugin};
