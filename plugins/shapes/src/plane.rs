@@ -46,7 +46,13 @@ impl PlaneShape {
     /// From the component; `None` for a zero normal.
     #[must_use]
     pub fn try_new(p: &Plane) -> Option<Self> {
-        let n = p.normal.try_normalize()?;
+        Some(Self::through(p.point, p.normal.try_normalize()?))
+    }
+
+    /// The plane through `point` with unit normal `n` (polygons use it for their plane).
+    #[must_use]
+    pub fn through(point: DVec3, n: DVec3) -> Self {
+        debug_assert!((n.length() - 1.0).abs() < 1e-9, "unit normal");
         // Planar mapping "in x and y": world x/y for horizontal planes, else the plane's frame.
         let (t1, t2) = if n.z.abs() > 0.999_999 {
             (DVec3::X, DVec3::Y)
@@ -54,12 +60,13 @@ impl PlaneShape {
             let t1 = DVec3::Z.cross(n).normalize();
             (t1, n.cross(t1))
         };
-        Some(Self {
-            n,
-            point: p.point,
-            t1,
-            t2,
-        })
+        Self { n, point, t1, t2 }
+    }
+
+    /// Unit normal.
+    #[must_use]
+    pub fn normal(&self) -> DVec3 {
+        self.n
     }
 }
 

@@ -10,9 +10,11 @@
 //! depends only on the vertices and the ray, never on each polygon's own plane, so this holds
 //! for coplanar neighbours and for folded ones alike.
 
-use raystage_core::float::{difference_of_products, gamma};
+use raystage_core::float::difference_of_products;
+
+use crate::plane::PlaneShape;
 use raystage_core::validate::check_point;
-use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
+use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, Validate};
 use raystage_engine::{
     BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
 };
@@ -53,13 +55,10 @@ impl Validate for Polygon {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PolygonShape {
     vertices: Box<[DVec3]>,
-    /// Unit legacy normal (the plane normal, oriented by the first non-collinear triple).
-    n: DVec3,
-    /// A point of the plane: the vertices' centroid.
-    point: DVec3,
-    /// Tangent frame for planar texture coordinates (x and y for a z-up polygon, as planes).
-    t1: DVec3,
-    t2: DVec3,
+    /// The polygon's plane through the vertices' centroid, with the legacy normal (oriented by
+    /// the first non-collinear triple); crossing, surface data and planar texture coordinates
+    /// are the infinite plane's.
+    plane: PlaneShape,
     bounds: Aabb,
 }
 
@@ -105,13 +104,9 @@ impl PolygonShape {
             Some(t) if t.dot(plane_n) < 0.0 => -plane_n,
             _ => plane_n,
         };
-        let (t1, t2) = planar_frame(n);
         Ok(Self {
             vertices: v.clone().into_boxed_slice(),
-            n,
-            point: centroid,
-            t1,
-            t2,
+            plane: PlaneShape::through(centroid, n),
             bounds,
         })
     }
@@ -119,7 +114,7 @@ impl PolygonShape {
     /// Unit legacy normal.
     #[must_use]
     pub fn normal(&self) -> DVec3 {
-        self.n
+        self.plane.normal()
     }
 
     /// Whether the line of `ray` passes through the polygon (exact crossing-number test in the
@@ -185,55 +180,16 @@ fn legacy_triple_normal(v: &[DVec3]) -> Option<DVec3> {
     None
 }
 
-/// The planar-mapping frame, as for infinite planes: world x and y for horizontal polygons,
-/// else a horizontal first axis.
-fn planar_frame(n: DVec3) -> (DVec3, DVec3) {
-    if n.z.abs() > 0.999_999 {
-        (DVec3::X, DVec3::Y)
-    } else {
-        let t1 = DVec3::Z.cross(n).normalize();
-        (t1, n.cross(t1))
-    }
-}
-
 impl Shape for PolygonShape {
     #[inline]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
-        // The plane first (cheap), exactly as infinite planes do.
-        let denom = ray.dir.dot(self.n);
-        let num = (self.point - ray.origin).dot(self.n);
-        // The origin's signed distance is known only to within this: closer means "on it".
-        let num_err = gamma(4) * (self.point.abs() + ray.origin.abs()).dot(self.n.abs());
-        if !(num.abs() > num_err) {
-            return None;
-        }
-        let t = num / denom;
-        if !(t > 0.0 && t < t_max) {
-            return None; // also parallel rays (t infinite) and NaN
-        }
-        if self.ray_passes_inside(ray)? {
-            Some(ShapeHit {
-                t,
-                param: DVec2::ZERO,
-                sub: 0,
-            })
-        } else {
-            None
-        }
+        // The plane first (cheap), exactly as infinite planes do; then inside or not.
+        let hit = self.plane.intersect(ray, t_max)?;
+        self.ray_passes_inside(ray)?.then_some(hit)
     }
 
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
-        let td = ray.dir * hit.t;
-        let p = ray.origin + td;
-        let p_error = gamma(7) * (ray.origin.abs() + td.abs()) + gamma(4) * self.point.abs();
-        SurfaceHit {
-            p,
-            p_error,
-            n: self.n,
-            shading_n: self.n,
-            uv: DVec2::new(p.dot(self.t1), p.dot(self.t2)),
-            uv_kind: UvKind::Planar,
-        }
+        self.plane.surface(ray, hit)
     }
 
     fn bounds(&self) -> Option<Aabb> {
@@ -590,7 +546,7 @@ mod tests {
         let l = l_shape();
         let ray = Ray::new(DVec3::new(0.25, 1.5, 1.0), -DVec3::Z);
         let s = l.surface(&ray, &l.intersect(&ray, 9.0).unwrap());
-        assert_eq!(s.uv_kind, UvKind::Planar);
+        assert_eq!(s.uv_kind, raystage_core::UvKind::Planar);
         assert!((s.uv - DVec2::new(0.25, 1.5)).length() < 1e-12);
         let b = l.bounds().unwrap();
         assert_eq!((b.min, b.max), (DVec3::ZERO, DVec3::new(2.0, 2.0, 0.0)));
