@@ -320,47 +320,57 @@ fn random_sampling_differs_from_uniform_but_keeps_the_mean() {
     );
 }
 
+/// A camera over a lit checker floor (drawn unlit when `floor_unlit`), with a unit sphere of
+/// surface `glass` in front when given.
+fn glass_over_checker(floor_unlit: bool, glass: Option<Surface>) -> World {
+    let mut w = World::new();
+    w.spawn((Camera {
+        origin: DVec3::new(0.0, -5.0, 1.0),
+        direction: DVec3::new(0.0, 1.0, -0.1),
+        zoom: 1.0,
+    },));
+    w.spawn((Light {
+        position: DVec3::new(-3.0, -5.0, 8.0),
+        radius: 0.0,
+        color: DVec3::ONE,
+        intensity: 1.0,
+    },));
+    let floor = w.spawn((
+        Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        Checker {
+            color: DVec3::splat(0.2),
+            color2: DVec3::ONE,
+            scale: 0.5,
+        },
+    ));
+    if floor_unlit {
+        w.insert_one(floor, unlit()).expect("floor exists");
+    }
+    if let Some(surface) = glass {
+        w.spawn((
+            Sphere {
+                center: DVec3::new(0.0, 0.0, 1.0),
+                radius: 1.0,
+            },
+            surface,
+        ));
+    }
+    w
+}
+
 #[test]
 fn transparent_index_one_sphere_is_invisible() {
     // Opacity 1, index 1: light passes straight through; the image is the scene without it.
     let scene_with = |glass: bool| {
-        let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, -5.0, 1.0),
-            direction: DVec3::new(0.0, 1.0, -0.1),
-            zoom: 1.0,
-        },));
-        w.spawn((Light {
-            position: DVec3::new(-3.0, -5.0, 8.0),
-            radius: 0.0,
-            color: DVec3::ONE,
-            intensity: 1.0,
-        },));
-        w.spawn((
-            Plane {
-                point: DVec3::ZERO,
-                normal: DVec3::Z,
-            },
-            Checker {
-                color: DVec3::splat(0.2),
-                color2: DVec3::ONE,
-                scale: 0.5,
-            },
-            unlit(),
-        ));
-        if glass {
-            w.spawn((
-                Sphere {
-                    center: DVec3::new(0.0, 0.0, 1.0),
-                    radius: 1.0,
-                },
-                Surface {
-                    opacity: 1.0,
-                    refraction: 1.0,
-                    ..Surface::default()
-                },
-            ));
-        }
+        let surface = Surface {
+            opacity: 1.0,
+            refraction: 1.0,
+            ..Surface::default()
+        };
+        let w = glass_over_checker(true, glass.then_some(surface));
         let mut s = small(40, 30);
         s.recursion = 4;
         render(w, s).0
@@ -378,40 +388,12 @@ fn transparent_index_one_sphere_is_invisible() {
 #[test]
 fn refraction_bends_and_total_internal_reflection_stays_finite() {
     for ior in [1.5, 100.0] {
-        let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, -5.0, 1.0),
-            direction: DVec3::new(0.0, 1.0, -0.1),
-            zoom: 1.0,
-        },));
-        w.spawn((Light {
-            position: DVec3::new(-3.0, -5.0, 8.0),
-            radius: 0.0,
-            color: DVec3::ONE,
-            intensity: 1.0,
-        },));
-        w.spawn((
-            Plane {
-                point: DVec3::ZERO,
-                normal: DVec3::Z,
-            },
-            Checker {
-                color: DVec3::splat(0.2),
-                color2: DVec3::ONE,
-                scale: 0.5,
-            },
-        ));
-        w.spawn((
-            Sphere {
-                center: DVec3::new(0.0, 0.0, 1.0),
-                radius: 1.0,
-            },
-            Surface {
-                opacity: 0.9,
-                refraction: ior,
-                ..Surface::default()
-            },
-        ));
+        let surface = Surface {
+            opacity: 0.9,
+            refraction: ior,
+            ..Surface::default()
+        };
+        let w = glass_over_checker(false, Some(surface));
         let mut s = small(40, 30);
         s.recursion = 8;
         let (film, counters) = render(w, s);
