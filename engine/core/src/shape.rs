@@ -4,7 +4,7 @@
 //! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
 //! ([`ShapeSet`]), never per primitive.
 
-use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
+use crate::{Aabb, DVec3, Ray, ShapeHit, SurfaceHit};
 
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
 /// defaults.
@@ -30,6 +30,19 @@ pub trait Shape: Send + Sync + 'static {
     /// Whether anything is hit with `0 < t < t_max` (shadow rays). Override when cheaper.
     fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
         self.intersect(ray, t_max).is_some()
+    }
+
+    /// [`Shape::occluded`] for the rays from one `origin` along each of `dirs` (the shadow
+    /// rays of one shading point): sets `done[i]` for every ray not yet `done` that is
+    /// occluded, with exactly the answers of `occluded` ray by ray. Override when the shared
+    /// origin saves work (spheres and planes compute their origin terms once).
+    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+        debug_assert_eq!(dirs.len(), done.len());
+        for (d, done) in dirs.iter().zip(done) {
+            if !*done {
+                *done = self.occluded(&Ray::new(origin, *d), t_max);
+            }
+        }
     }
 
     /// [`Shape::intersect`] that also counts its work, for statistics and heat maps. The
@@ -120,6 +133,16 @@ pub trait ShapeSet: Send + Sync {
     /// Whether any primitive is hit with `0 < t < t_max`.
     fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
         (0..self.len() as u32).any(|p| self.occluded_prim(p, ray, t_max))
+    }
+
+    /// [`Shape::occluded_bundle`] over every primitive.
+    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+        debug_assert_eq!(dirs.len(), done.len());
+        for (d, done) in dirs.iter().zip(done) {
+            if !*done {
+                *done = self.occluded(&Ray::new(origin, *d), t_max);
+            }
+        }
     }
 }
 
@@ -229,5 +252,14 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
     #[inline]
     fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
         self.shapes.iter().any(|s| s.occluded(ray, t_max))
+    }
+
+    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+        for s in &self.shapes {
+            s.occluded_bundle(origin, dirs, t_max, done);
+            if done.iter().all(|&d| d) {
+                break;
+            }
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! Closest-hit and any-hit queries over all shape tables.
 
 use raystage_core::shape::{better, next_up};
-use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit, TraversalCost};
+use raystage_core::{DVec3, Ray, ShapeHit, ShapeSet, SurfaceHit, TraversalCost};
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,7 +27,9 @@ pub struct SceneGeometry {
 
 struct TopLevel {
     bvh: raystage_bvh::Bvh,
-    refs: Vec<(u32, u32)>,
+    /// `[table, primitive, object]` of each BVH primitive (the object stored so that a
+    /// candidate costs one virtual call, not two).
+    refs: Vec<[u32; 3]>,
     unbounded: Vec<(u32, u32)>,
 }
 
@@ -96,7 +98,7 @@ impl SceneGeometry {
             for p in 0..set.len() as u32 {
                 match set.bounds(p) {
                     Some(b) if !b.is_empty() && b.min.is_finite() && b.max.is_finite() => {
-                        refs.push((si as u32, p));
+                        refs.push([si as u32, p, set.object(p)]);
                         boxes.push(b);
                     }
                     _ => unbounded.push((si as u32, p)),
@@ -153,13 +155,14 @@ impl SceneGeometry {
         let mut best: Option<SceneHit> = None;
         if let Some(top) = &self.top {
             for &(s, p) in &top.unbounded {
-                self.offer(s, p, ray, t_max, &mut best);
+                let object = self.sets[s as usize].object(p);
+                self.offer(s, p, object, ray, t_max, &mut best);
             }
             let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
             let start = best.map_or(t_max, |b| b.hit.t);
             top.bvh.traverse(&r32, up32(start), |i, _| {
-                let (s, p) = top.refs[i as usize];
-                self.offer(s, p, ray, t_max, &mut best)
+                let [s, p, object] = top.refs[i as usize];
+                self.offer(s, p, object, ray, t_max, &mut best)
                     .then(|| up32(best.map_or(t_max, |b| b.hit.t)))
             });
             return best;
@@ -184,8 +187,16 @@ impl SceneGeometry {
 
     /// Tests one primitive; replaces `best` and returns true if it is closer.
     #[inline]
-    fn offer(&self, s: u32, p: u32, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) -> bool {
-        self.offer_with(s, p, t_max, best, |set, limit| {
+    fn offer(
+        &self,
+        s: u32,
+        p: u32,
+        object: u32,
+        ray: &Ray,
+        t_max: f64,
+        best: &mut Option<SceneHit>,
+    ) -> bool {
+        self.offer_with(s, p, object, t_max, best, |set, limit| {
             set.intersect_prim(p, ray, limit)
         })
     }
@@ -196,6 +207,7 @@ impl SceneGeometry {
         &self,
         s: u32,
         p: u32,
+        object: u32,
         t_max: f64,
         best: &mut Option<SceneHit>,
         intersect: impl FnOnce(&dyn ShapeSet, f64) -> Option<ShapeHit>,
@@ -205,7 +217,6 @@ impl SceneGeometry {
         let Some(h) = intersect(set, limit) else {
             return false;
         };
-        let object = set.object(p);
         let win = better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max);
         if win {
             *best = Some(SceneHit {
@@ -232,7 +243,8 @@ impl SceneGeometry {
         }
         let mut best: Option<SceneHit> = None;
         let offer = |s: u32, p: u32, best: &mut Option<SceneHit>, cost: &mut TraversalCost| {
-            self.offer_with(s, p, t_max, best, |set, limit| {
+            let object = self.sets[s as usize].object(p);
+            self.offer_with(s, p, object, t_max, best, |set, limit| {
                 set.intersect_prim_counted(p, ray, limit, cost)
             })
         };
@@ -245,7 +257,7 @@ impl SceneGeometry {
                 let start = best.map_or(t_max, |b| b.hit.t);
                 top.bvh.traverse(&r32, up32(start), |i, _| {
                     cost.bvh_nodes += 1; // the top level counts the leaf entries it reaches
-                    let (s, p) = top.refs[i as usize];
+                    let [s, p, _] = top.refs[i as usize];
                     offer(s, p, &mut best, cost).then(|| up32(best.map_or(t_max, |b| b.hit.t)))
                 });
             }
@@ -277,11 +289,46 @@ impl SceneGeometry {
             }
             let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
             return top.bvh.traverse_any(&r32, up32(t_max), |i, _| {
-                let (s, p) = top.refs[i as usize];
+                let [s, p, _] = top.refs[i as usize];
                 self.sets[s as usize].occluded_prim(p, ray, t_max)
             });
         }
         self.sets.iter().any(|set| set.occluded(ray, t_max))
+    }
+
+    /// [`SceneGeometry::occluded`] for the rays from `origin` along each of `dirs` (at most
+    /// 64): `out[i]` is whether ray `i` is occluded, exactly as ray by ray. Each table tests
+    /// the whole bundle at once, so origin terms are shared; with a top-level BVH the rays go
+    /// one by one.
+    pub fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, out: &mut [bool]) {
+        assert!(
+            dirs.len() == out.len() && dirs.len() <= 64,
+            "bundle of at most 64 rays"
+        );
+        if self.top.is_some() {
+            for (d, o) in dirs.iter().zip(out.iter_mut()) {
+                *o = self.occluded(&Ray::new(origin, *d), t_max);
+            }
+            return;
+        }
+        // Invalid rays are never occluded: mark them done so no table tests them.
+        let mut invalid = 0u64;
+        for (i, (d, o)) in dirs.iter().zip(out.iter_mut()).enumerate() {
+            let ok = Ray::new(origin, *d).is_valid();
+            *o = !ok;
+            invalid |= u64::from(!ok) << i;
+        }
+        for set in &self.sets {
+            if out.iter().all(|&d| d) {
+                break;
+            }
+            set.occluded_bundle(origin, dirs, t_max, out);
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            if invalid >> i & 1 == 1 {
+                *o = false;
+            }
+        }
     }
 
     /// Surface data of a hit without texture coordinates (cheaper for some shapes).

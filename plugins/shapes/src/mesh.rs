@@ -195,6 +195,8 @@ pub struct MeshInstance {
     normal_matrix: DMat3,
     smooth: bool,
     bounds: Aabb,
+    /// Largest coordinate magnitude of `bounds` (for the pre-test's padding).
+    bounds_mag: f64,
 }
 
 /// f32 rounding: each f32 operation has relative error at most 2^-24.
@@ -229,7 +231,38 @@ impl MeshInstance {
             to_world,
             smooth,
             bounds,
+            bounds_mag: bounds.min.abs().max(bounds.max.abs()).max_element(),
         }
+    }
+
+    /// World-space box pre-test: false only when the mesh's BVH cannot report a hit, so most
+    /// rays that pass by skip the transform and the BVH's ray setup. The box is padded by
+    /// 2^-18 of the largest coordinate involved: the f32 local ray the BVH sees is off from
+    /// the exact ray by a few 2^-24 of |origin| + |t dir| (at most that magnitude inside the
+    /// box), so no hit of the BVH lies outside the padded box. NaN products (a zero direction
+    /// component on a slab plane) are ignored, which keeps such rays.
+    #[inline]
+    fn may_hit(&self, ray: &Ray, t_max: f64) -> bool {
+        let pad = (ray.origin.abs().max_element() + self.bounds_mag) * (1.0 / f64::from(1 << 18));
+        let (lo, hi) = (self.bounds.min - pad, self.bounds.max + pad);
+        let (mut t0, mut t1) = (0.0f64, t_max);
+        for a in 0..3 {
+            let inv = 1.0 / ray.dir[a];
+            let (n, f) = if inv.is_sign_negative() {
+                (hi[a], lo[a])
+            } else {
+                (lo[a], hi[a])
+            };
+            let tn = (n - ray.origin[a]) * inv;
+            let tf = (f - ray.origin[a]) * inv * (1.0 + 2.0 * raystage_core::float::gamma(3));
+            if tn > t0 {
+                t0 = tn;
+            }
+            if tf < t1 {
+                t1 = tf;
+            }
+        }
+        t0 <= t1
     }
 
     fn local_ray(&self, ray: &Ray) -> raystage_bvh::Ray {
@@ -242,6 +275,9 @@ impl MeshInstance {
 impl Shape for MeshInstance {
     #[inline]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
+        if !self.may_hit(ray, t_max) {
+            return None;
+        }
         // Affine maps keep the ray parameter: t in object space is t in world space.
         let h = self.data.bvh.intersect(&self.local_ray(ray), up32(t_max))?;
         let t = f64::from(h.t);
@@ -253,6 +289,9 @@ impl Shape for MeshInstance {
     }
 
     fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        if !self.may_hit(ray, t_max) {
+            return false;
+        }
         self.data.bvh.occluded(&self.local_ray(ray), t_max as f32)
     }
 

@@ -93,6 +93,21 @@ impl Shape for PlaneShape {
         }
     }
 
+    /// [`PlaneShape::intersect`] per ray with the origin's distance computed once.
+    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+        debug_assert_eq!(dirs.len(), done.len());
+        let w = self.point - origin;
+        let num = w.dot(self.n);
+        let num_err = gamma(4) * (self.point.abs() + origin.abs()).dot(self.n.abs());
+        if !(num.abs() > num_err) {
+            return;
+        }
+        for (d, done) in dirs.iter().zip(done.iter_mut()) {
+            let t = num / d.dot(self.n);
+            *done |= t > 0.0 && t < t_max;
+        }
+    }
+
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let td = ray.dir * hit.t;
         let p = ray.origin + td;
@@ -181,6 +196,29 @@ mod tests {
             // Transmitted: continues through and does not hit again either.
             let o = offset_ray_origin(sh.p, sh.p_error, sh.n, d);
             prop_assert!(plane.intersect(&Ray::new(o, d), f64::INFINITY).is_none(), "re-hit through");
+        }
+    }
+
+    proptest! {
+        /// The bundle test gives exactly the per-ray answers, also from a point on the plane.
+        #[test]
+        fn occluded_bundle_matches_per_ray(
+            nx in -1.0f64..1.0, ny in -1.0f64..1.0, off in -1e3f64..1e3, on in proptest::bool::ANY,
+            dirs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 1..40),
+            t_max in 0.1f64..10.0,
+        ) {
+            let p = PlaneShape::try_new(&Plane {
+                point: DVec3::new(off, 0.0, 1.0),
+                normal: DVec3::new(nx, ny, 1.0),
+            })
+            .unwrap();
+            let origin = if on { DVec3::new(off, 0.0, 1.0) } else { DVec3::new(1.0, 2.0, 3.0 + off) };
+            let dirs: Vec<DVec3> = dirs.iter().map(|&(x, y, z)| DVec3::new(x, y, z) * 5.0).collect();
+            let mut done = vec![false; dirs.len()];
+            p.occluded_bundle(origin, &dirs, t_max, &mut done);
+            for (i, d) in dirs.iter().enumerate() {
+                prop_assert_eq!(done[i], p.occluded(&Ray::new(origin, *d), t_max), "ray {}", i);
+            }
         }
     }
 }

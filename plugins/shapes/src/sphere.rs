@@ -86,6 +86,20 @@ impl Shape for Sphere {
         }
     }
 
+    /// The same arithmetic as [`Sphere::intersect`], ray by ray, with the origin's terms
+    /// computed once and no early exits, so the loop runs in SIMD lanes (4-wide in the AVX2
+    /// copy chosen at run time; the same IEEE operations either way, so the same answers).
+    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+        debug_assert_eq!(dirs.len(), done.len());
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is available (checked just above).
+            unsafe { occluded_bundle_avx2(self, origin, dirs, t_max, done) };
+            return;
+        }
+        occluded_bundle_lanes(self, origin, dirs, t_max, done);
+    }
+
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let mut s = self.surface_geometry(ray, hit);
         s.uv = spherical_uv(s.n);
@@ -114,6 +128,52 @@ impl Shape for Sphere {
     fn bounds(&self) -> Option<Aabb> {
         let r = DVec3::splat(self.radius);
         Some(Aabb::from_corners(self.center - r, self.center + r))
+    }
+}
+
+/// [`Sphere::occluded_bundle`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn occluded_bundle_avx2(
+    s: &Sphere,
+    origin: DVec3,
+    dirs: &[DVec3],
+    t_max: f64,
+    done: &mut [bool],
+) {
+    occluded_bundle_lanes(s, origin, dirs, t_max, done);
+}
+
+/// The bundle loop of [`Sphere::occluded_bundle`]: [`Sphere::intersect`]'s operations in the
+/// same order, branch-free.
+#[inline(always)]
+fn occluded_bundle_lanes(s: &Sphere, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+    let f = origin - s.center;
+    let r = s.radius;
+    let ff = f.length_squared();
+    let r2 = r * r;
+    let away_ok = !(ff > r2);
+    let c = ff - r2;
+    let k = 2.0 * gamma(8) * gamma(8) * (ff + r2);
+    for (d, done) in dirs.iter().zip(done.iter_mut()) {
+        let d = *d;
+        let b2 = f.dot(d);
+        let a = d.length_squared();
+        let inv_a = 1.0 / a;
+        let fd = f - (b2 * inv_a) * d;
+        let disc = a * (r2 - fd.length_squared());
+        let sq = disc.sqrt();
+        let q = if b2 >= 0.0 { -sq - b2 } else { sq - b2 };
+        let (t0, t1) = if q == 0.0 {
+            (0.0, 0.0)
+        } else {
+            (c / q, q * inv_a)
+        };
+        let t_err2 = k * inv_a;
+        let (lo, hi) = (t0.min(t1), t0.max(t1));
+        let t = if lo > 0.0 && lo * lo > t_err2 { lo } else { hi };
+        let hit = (away_ok || !(b2 > 0.0)) && disc >= 0.0 && t > 0.0 && t * t > t_err2 && t < t_max;
+        *done |= hit;
     }
 }
 
@@ -243,6 +303,37 @@ mod tests {
             let o = offset_ray_origin(sh.p, sh.p_error, sh.n, inward);
             let h2 = s.intersect(&Ray::new(o, inward), f64::INFINITY);
             prop_assert!(h2.is_some_and(|h2| h2.t * inward.length() > r * 0.1), "self-hit inward");
+        }
+    }
+
+    proptest! {
+        /// The bundle test gives exactly the per-ray answers, for origins outside, inside
+        /// and on the sphere (a spawned shadow-ray origin), SIMD copy or not.
+        #[test]
+        fn occluded_bundle_matches_per_ray(
+            scale_exp in -3.0f64..5.0, cx in -1e3f64..1e3,
+            theta in 0.01f64..3.13, phi in 0.0f64..std::f64::consts::TAU,
+            where_ in 0u8..3, dirs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.01f64..4.0), 1..40),
+            t_max in 0.1f64..10.0,
+        ) {
+            let r = 10f64.powf(scale_exp);
+            let s = Sphere { center: DVec3::new(cx, 0.5 * cx, -cx), radius: r };
+            let n = unit_dir(theta, phi);
+            let origin = match where_ {
+                0 => s.center + n * r * 3.0,
+                1 => s.center + n * r * 0.3,
+                _ => s.center + n * r,
+            };
+            let dirs: Vec<DVec3> = dirs.iter().map(|&(x, y, z, l)| DVec3::new(x, y, z) * l * r).collect();
+            let mut done = vec![false; dirs.len()];
+            s.occluded_bundle(origin, &dirs, t_max, &mut done);
+            let mut lanes = vec![false; dirs.len()];
+            occluded_bundle_lanes(&s, origin, &dirs, t_max, &mut lanes);
+            for (i, d) in dirs.iter().enumerate() {
+                let want = s.occluded(&Ray::new(origin, *d), t_max);
+                prop_assert_eq!(done[i], want, "ray {}", i);
+                prop_assert_eq!(lanes[i], want, "ray {} (portable copy)", i);
+            }
         }
     }
 }

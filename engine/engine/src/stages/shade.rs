@@ -266,6 +266,11 @@ fn spawn(s: &SurfaceHit, dir: DVec3) -> Ray {
 }
 
 impl Shader<'_> {
+    #[inline(never)]
+    fn trace(&self, ray: &Ray) -> Option<SceneHit> {
+        self.geometry.closest(ray, f64::INFINITY)
+    }
+
     fn cast(&self, ray: &Ray, depth: u32, st: &mut SampleState<'_>) -> Rgb {
         let hit = if self.detailed {
             let mut cost = raystage_core::TraversalCost::default();
@@ -274,7 +279,7 @@ impl Shader<'_> {
             st.counters.primitive_tests += cost.primitives;
             h
         } else {
-            self.geometry.closest(ray, f64::INFINITY)
+            self.trace(ray)
         };
         match hit {
             None => sky(ray),
@@ -330,34 +335,126 @@ impl Shader<'_> {
         col
     }
 
+    // Not inlined (nor `trace`): their queries keep kilobyte-sized traversal stacks and
+    // bundles, which must not sit in the frames of the reflection recursion (recursion 1000
+    // has to fit a 2 MiB thread stack).
+    #[inline(never)]
     fn lighting(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> Rgb {
         let mut b = self.settings.ambient;
         let soft = self.features.soft_shadows;
         for light in self.lights {
-            let n0 = if soft || self.features.forced_light_samples {
-                15
-            } else {
-                1
-            };
+            if !(soft || self.features.forced_light_samples) {
+                b += light.color * light.intensity * self.light_sample(s, d, light, false, st);
+                continue;
+            }
+            let n0 = 15;
             let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, 0.0f64);
-            for _ in 0..n0 {
-                let v = self.light_sample(s, d, light, soft, st);
+            self.light_samples(s, d, light, n0, soft, st, |v| {
                 sum += v;
                 lo = lo.min(v);
                 hi = hi.max(v);
-            }
+            });
             let mut extra = 0u32;
             if soft && hi > lo {
                 // The original's (int)(1000 * diff^4 / diff).
                 let diff = hi - lo;
                 extra = (1000.0 * diff * diff * diff) as u32;
             }
-            for _ in 0..extra {
-                sum += self.light_sample(s, d, light, true, st);
-            }
+            self.light_samples(s, d, light, extra, true, st, |v| sum += v);
             b += light.color * light.intensity * (sum / f64::from(n0 + extra));
         }
         b
+    }
+
+    /// A light point: random over the light's cube, else its centre.
+    #[inline]
+    fn light_target(light: &Light, random: bool, st: &mut SampleState<'_>) -> DVec3 {
+        if random {
+            let r = light.radius;
+            let u = DVec3::from_array(st.rng.next_3d());
+            light.position + (u * 2.0 - 1.0) * r
+        } else {
+            light.position
+        }
+    }
+
+    /// `n` light samples, each value passed to `each` in order: the same values as `n` calls
+    /// of [`Shader::light_sample`], with the shadow rays tested in bundles that share their
+    /// origin (one per side of the surface), so the shapes compute origin terms once.
+    #[allow(clippy::too_many_arguments)]
+    fn light_samples(
+        &self,
+        s: &SurfaceHit,
+        d: DVec3,
+        light: &Light,
+        n: u32,
+        random: bool,
+        st: &mut SampleState<'_>,
+        mut each: impl FnMut(f64),
+    ) {
+        const CHUNK: usize = 16;
+        if n == 0 {
+            return;
+        }
+        let c = s.n.dot(d);
+        // offset_ray_origin depends on the direction only through the sign of w . n.
+        let origins = [
+            offset_ray_origin(s.p, s.p_error, s.n, s.n),
+            offset_ray_origin(s.p, s.p_error, s.n, -s.n),
+        ];
+        let mut left = n as usize;
+        while left > 0 {
+            let m = left.min(CHUNK);
+            left -= m;
+            let mut dot = [0.0f64; CHUNK];
+            let mut to_light = [DVec3::ZERO; CHUNK];
+            // Per sample: 0 = not cast, 1 + k = ray k of bundle side 0, ... side 1.
+            let mut slot = [(0u8, 0u8); CHUNK];
+            let mut dirs = [[DVec3::ZERO; CHUNK]; 2];
+            let mut len = [0usize; 2];
+            for j in 0..m {
+                st.counters.light_samples += 1;
+                let target = Self::light_target(light, random, st);
+                let tl = target - s.p;
+                let dt = s.shading_n.dot(tl);
+                to_light[j] = tl;
+                dot[j] = dt;
+                if (dt < 0.0) == (c < 0.0) {
+                    continue; // the light is on the other side from the viewer
+                }
+                let side = usize::from(tl.dot(s.n) < 0.0);
+                dirs[side][len[side]] = target - origins[side];
+                slot[j] = (1, side as u8 * CHUNK as u8 + len[side] as u8);
+                len[side] += 1;
+                st.counters.shadow_rays += 1;
+            }
+            let mut blocked = [[false; CHUNK]; 2];
+            for side in 0..2 {
+                if len[side] > 0 {
+                    self.geometry.occluded_bundle(
+                        origins[side],
+                        &dirs[side][..len[side]],
+                        SHADOW_T_MAX,
+                        &mut blocked[side][..len[side]],
+                    );
+                }
+            }
+            for j in 0..m {
+                let (cast, k) = slot[j];
+                let k = k as usize;
+                let v = if cast == 0 || blocked[k / CHUNK][k % CHUNK] {
+                    0.0
+                } else {
+                    let l = to_light[j].length();
+                    if l > 0.0 && l.is_finite() {
+                        (dot[j] / l).abs()
+                    } else {
+                        0.0
+                    }
+                };
+                each(v);
+            }
+        }
     }
 
     fn light_sample(
@@ -369,13 +466,7 @@ impl Shader<'_> {
         st: &mut SampleState<'_>,
     ) -> f64 {
         st.counters.light_samples += 1;
-        let target = if random {
-            let r = light.radius;
-            let u = DVec3::from_array(st.rng.next_3d());
-            light.position + (u * 2.0 - 1.0) * r
-        } else {
-            light.position
-        };
+        let target = Self::light_target(light, random, st);
         let to_light = target - s.p;
         // Lambert on the shading normal (equal to `n` for every flat legacy shape). The sign
         // test needs only the dot product; the length is taken after the shadow ray, so the
