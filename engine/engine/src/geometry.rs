@@ -30,7 +30,12 @@ struct TopLevel {
     /// `[table, primitive, object]` of each BVH primitive (the object stored so that a
     /// candidate costs one virtual call, not two).
     refs: Vec<[u32; 3]>,
+    /// Every unbounded primitive (the counted queries test them one by one).
     unbounded: Vec<(u32, u32)>,
+    /// Tables with no bounded primitive (planes): queried whole, one virtual call each.
+    unbounded_sets: Vec<u32>,
+    /// Unbounded primitives of the other tables.
+    unbounded_rest: Vec<(u32, u32)>,
 }
 
 /// What building the top-level BVH did.
@@ -119,10 +124,24 @@ impl SceneGeometry {
             leaf_sizes: st.leaf_size_histogram,
             bytes: st.bytes_total,
         };
+        let whole = |s: u32| {
+            let n = self.sets[s as usize].len();
+            unbounded.iter().filter(|u| u.0 == s).count() == n
+        };
+        let mut unbounded_sets: Vec<u32> = unbounded.iter().map(|u| u.0).collect();
+        unbounded_sets.dedup();
+        unbounded_sets.retain(|&s| whole(s));
+        let unbounded_rest = unbounded
+            .iter()
+            .copied()
+            .filter(|u| !unbounded_sets.contains(&u.0))
+            .collect();
         self.top = Some(TopLevel {
             bvh,
             refs,
             unbounded,
+            unbounded_sets,
+            unbounded_rest,
         });
         summary
     }
@@ -152,36 +171,54 @@ impl SceneGeometry {
         if !ray.is_valid() {
             return None;
         }
-        let mut best: Option<SceneHit> = None;
         if let Some(top) = &self.top {
-            for &(s, p) in &top.unbounded {
-                let object = self.sets[s as usize].object(p);
-                self.offer(s, p, object, ray, t_max, &mut best);
-            }
-            let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
-            let start = best.map_or(t_max, |b| b.hit.t);
-            top.bvh.traverse(&r32, up32(start), |i, _| {
-                let [s, p, object] = top.refs[i as usize];
-                self.offer(s, p, object, ray, t_max, &mut best)
-                    .then(|| up32(best.map_or(t_max, |b| b.hit.t)))
+            return self.closest_top(top, ray, t_max);
+        }
+        let mut best: Option<SceneHit> = None;
+        for si in 0..self.sets.len() {
+            self.offer_set(si, ray, t_max, &mut best);
+        }
+        best
+    }
+
+    /// Merges table `si`'s closest hit into `best`.
+    #[inline]
+    fn offer_set(&self, si: usize, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) {
+        let set = &self.sets[si];
+        let limit = best.map_or(t_max, |b| next_up(b.hit.t));
+        let Some((prim, h)) = set.closest(ray, limit) else {
+            return;
+        };
+        let object = set.object(prim);
+        if better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max) {
+            *best = Some(SceneHit {
+                set: si as u32,
+                prim,
+                object,
+                hit: h,
             });
-            return best;
         }
-        for (si, set) in self.sets.iter().enumerate() {
-            let limit = best.map_or(t_max, |b| next_up(b.hit.t));
-            let Some((prim, h)) = set.closest(ray, limit) else {
-                continue;
-            };
-            let object = set.object(prim);
-            if better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max) {
-                best = Some(SceneHit {
-                    set: si as u32,
-                    prim,
-                    object,
-                    hit: h,
-                });
-            }
+    }
+
+    /// [`SceneGeometry::closest`] through the top-level BVH. Out of line: the traversal's
+    /// stack must not enlarge the frames of the shading recursion.
+    #[inline(never)]
+    fn closest_top(&self, top: &TopLevel, ray: &Ray, t_max: f64) -> Option<SceneHit> {
+        let mut best: Option<SceneHit> = None;
+        for &s in &top.unbounded_sets {
+            self.offer_set(s as usize, ray, t_max, &mut best);
         }
+        for &(s, p) in &top.unbounded_rest {
+            let object = self.sets[s as usize].object(p);
+            self.offer(s, p, object, ray, t_max, &mut best);
+        }
+        let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
+        let start = best.map_or(t_max, |b| b.hit.t);
+        top.bvh.traverse(&r32, up32(start), |i, _| {
+            let [s, p, object] = top.refs[i as usize];
+            self.offer(s, p, object, ray, t_max, &mut best)
+                .then(|| up32(best.map_or(t_max, |b| b.hit.t)))
+        });
         best
     }
 
@@ -280,20 +317,30 @@ impl SceneGeometry {
             return false;
         }
         if let Some(top) = &self.top {
-            if top
-                .unbounded
-                .iter()
-                .any(|&(s, p)| self.sets[s as usize].occluded_prim(p, ray, t_max))
-            {
-                return true;
-            }
-            let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
-            return top.bvh.traverse_any(&r32, up32(t_max), |i, _| {
-                let [s, p, _] = top.refs[i as usize];
-                self.sets[s as usize].occluded_prim(p, ray, t_max)
-            });
+            return self.occluded_top(top, ray, t_max);
         }
         self.sets.iter().any(|set| set.occluded(ray, t_max))
+    }
+
+    /// [`SceneGeometry::occluded`] through the top-level BVH (out of line, as `closest_top`).
+    #[inline(never)]
+    fn occluded_top(&self, top: &TopLevel, ray: &Ray, t_max: f64) -> bool {
+        if top
+            .unbounded_sets
+            .iter()
+            .any(|&s| self.sets[s as usize].occluded(ray, t_max))
+            || top
+                .unbounded_rest
+                .iter()
+                .any(|&(s, p)| self.sets[s as usize].occluded_prim(p, ray, t_max))
+        {
+            return true;
+        }
+        let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
+        top.bvh.traverse_any(&r32, up32(t_max), |i, _| {
+            let [s, p, _] = top.refs[i as usize];
+            self.sets[s as usize].occluded_prim(p, ray, t_max)
+        })
     }
 
     /// [`SceneGeometry::occluded`] for the rays from `origin` along each of `dirs` (at most

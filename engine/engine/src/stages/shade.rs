@@ -266,11 +266,6 @@ fn spawn(s: &SurfaceHit, dir: DVec3) -> Ray {
 }
 
 impl Shader<'_> {
-    #[inline(never)]
-    fn trace(&self, ray: &Ray) -> Option<SceneHit> {
-        self.geometry.closest(ray, f64::INFINITY)
-    }
-
     fn cast(&self, ray: &Ray, depth: u32, st: &mut SampleState<'_>) -> Rgb {
         let hit = if self.detailed {
             let mut cost = raystage_core::TraversalCost::default();
@@ -279,7 +274,7 @@ impl Shader<'_> {
             st.counters.primitive_tests += cost.primitives;
             h
         } else {
-            self.trace(ray)
+            self.geometry.closest(ray, f64::INFINITY)
         };
         match hit {
             None => sky(ray),
@@ -335,10 +330,6 @@ impl Shader<'_> {
         col
     }
 
-    // Not inlined (nor `trace`): their queries keep kilobyte-sized traversal stacks and
-    // bundles, which must not sit in the frames of the reflection recursion (recursion 1000
-    // has to fit a 2 MiB thread stack).
-    #[inline(never)]
     fn lighting(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> Rgb {
         let mut b = self.settings.ambient;
         let soft = self.features.soft_shadows;
@@ -381,7 +372,10 @@ impl Shader<'_> {
     /// `n` light samples, each value passed to `each` in order: the same values as `n` calls
     /// of [`Shader::light_sample`], with the shadow rays tested in bundles that share their
     /// origin (one per side of the surface), so the shapes compute origin terms once.
+    // Not inlined: its bundles (about 1.5 KB) must not sit in the frames of the reflection
+    // recursion (recursion 1000 has to fit a 2 MiB thread stack).
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     fn light_samples(
         &self,
         s: &SurfaceHit,
