@@ -173,7 +173,7 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         for s in 0..spp {
             let k = i * spp as usize + s as usize;
             let mut state = SampleState {
-                rng: set.sampler(pixel, s).after_camera(),
+                rng: LazySampler::Pending(set, pixel, s),
                 occlusion_calls: 0,
                 counters: &mut counters,
                 deepest: 0,
@@ -225,7 +225,7 @@ pub fn sky(ray: &Ray) -> Rgb {
 }
 
 struct SampleState<'a> {
-    rng: Sampler,
+    rng: LazySampler,
     occlusion_calls: u32,
     counters: &'a mut Counters,
     /// Deepest bounce reached (0: the camera ray's hit).
@@ -235,6 +235,26 @@ struct SampleState<'a> {
     want_direct: bool,
     /// Secondary rays left for this sample ([`RAY_BUDGET`]).
     rays_left: u32,
+}
+
+/// The sample's numbers after the camera's, set up on first use: most samples of most scenes
+/// (no soft shadows, no random occlusion, sky) never draw one, and setting up costs hashes.
+enum LazySampler {
+    Pending(raystage_core::SampleSet, u64, u32),
+    Ready(Sampler),
+}
+
+impl LazySampler {
+    #[inline]
+    fn get(&mut self) -> &mut Sampler {
+        if let LazySampler::Pending(set, pixel, s) = *self {
+            *self = LazySampler::Ready(set.sampler(pixel, s).after_camera());
+        }
+        match self {
+            LazySampler::Ready(r) => r,
+            LazySampler::Pending(..) => unreachable!("set up just above"),
+        }
+    }
 }
 
 impl SampleState<'_> {
@@ -362,7 +382,7 @@ impl Shader<'_> {
     fn light_target(light: &Light, random: bool, st: &mut SampleState<'_>) -> DVec3 {
         if random {
             let r = light.radius;
-            let u = DVec3::from_array(st.rng.next_3d());
+            let u = DVec3::from_array(st.rng.get().next_3d());
             light.position + (u * 2.0 - 1.0) * r
         } else {
             light.position
@@ -501,7 +521,7 @@ impl Shader<'_> {
         for _ in 0..o.samples {
             let u = match o.method {
                 SampleMethod::Uniform => [fixed.next_f64(), fixed.next_f64(), fixed.next_f64()],
-                SampleMethod::Random => st.rng.next_3d(),
+                SampleMethod::Random => st.rng.get().next_3d(),
             };
             let v = DVec3::from_array(u) - 0.5;
             let mut dir = v.normalize_or_zero();
