@@ -2,7 +2,9 @@
 //! error agrees with the measured one, and renders converge to closed-form answers.
 
 use raystage::converge::{self, Point};
-use raystage_core::{Camera, CameraBasis, DVec3, Light, RenderSettings, SampleMethod, SamplerKind};
+use raystage_core::{
+    Camera, CameraBasis, DVec3, Light, Randomisation, RenderSettings, SampleMethod, SamplerKind,
+};
 use raystage_engine::error_estimate::{PixelStats, ProgressiveOptions, StopReason};
 use raystage_engine::{Engine, Film};
 use raystage_shapes::{Plane, Polygon};
@@ -25,7 +27,9 @@ fn stats(e: &Engine) -> PixelStats {
 }
 
 /// Estimated error within a factor 1.5 of the measured RMSE against a high-sample reference,
-/// with independent samples, on the three documented scenes (small images, few counts).
+/// with every sampler, on the three documented scenes (small images, few counts). Stratified
+/// and Sobol samples are two replicates (the default `Paired` randomisation), which calibrate
+/// the estimate; with `Single` the sample variance is only an upper bound.
 #[test]
 fn estimated_error_agrees_with_measured_error() {
     let size = Some((48, 36));
@@ -36,30 +40,39 @@ fn estimated_error_agrees_with_measured_error() {
             converge::auto_reference(&scene, size, SamplerKind::Sobol, 256, &cache).unwrap();
         let mut e = converge::load(&scene, size).unwrap();
         for spp in [4, 16] {
-            let p: Point =
-                converge::measure(&mut e, SamplerKind::Independent, spp, &reference.film).unwrap();
-            let ratio = p.estimated.unwrap() / p.rmse;
-            assert!(
-                (1.0 / 1.5..=1.5).contains(&ratio),
-                "{name} at {spp} spp: estimated {:?} vs measured {} (ratio {ratio})",
-                p.estimated,
-                p.rmse
-            );
-            // Stratified and Sobol samples are not independent: the sample variance is then an
-            // upper bound (never a large underestimate).
+            e.settings_mut().randomisation = Randomisation::Paired;
+            let mut rmse = Vec::new();
+            for kind in SamplerKind::ALL {
+                let p: Point = converge::measure(&mut e, kind, spp, &reference.film).unwrap();
+                let ratio = p.estimated.unwrap() / p.rmse;
+                assert!(
+                    (1.0 / 1.5..=1.5).contains(&ratio),
+                    "{name} {kind} at {spp} spp: estimated {:?} vs measured {} (ratio {ratio})",
+                    p.estimated,
+                    p.rmse
+                );
+                rmse.push(p.rmse);
+            }
+            // Two replicates cost some of the QMC gain, never all of it.
+            for (kind, q) in SamplerKind::ALL.into_iter().zip(&rmse).skip(1) {
+                assert!(*q < rmse[0] * 1.1, "{name} {kind}: {q} vs {}", rmse[0]);
+            }
+            // One randomisation: the sample variance is an upper bound (never a large
+            // underestimate), and the error is lower still.
+            e.settings_mut().randomisation = Randomisation::Single;
             for kind in [SamplerKind::Stratified, SamplerKind::Sobol] {
                 let q = converge::measure(&mut e, kind, spp, &reference.film).unwrap();
                 assert!(
                     q.estimated.unwrap() > q.rmse / 1.5,
-                    "{name} {kind} at {spp} spp: estimated {:?} vs measured {}",
+                    "{name} single {kind} at {spp} spp: estimated {:?} vs measured {}",
                     q.estimated,
                     q.rmse
                 );
                 assert!(
-                    q.rmse < p.rmse * 1.1,
-                    "{name} {kind}: {} vs {}",
+                    q.rmse < rmse[0] * 1.1,
+                    "{name} single {kind}: {} vs {}",
                     q.rmse,
-                    p.rmse
+                    rmse[0]
                 );
             }
         }
@@ -350,49 +363,70 @@ fn small_scene(kind: SamplerKind) -> Engine {
 #[test]
 fn progressive_images_are_deterministic_across_threads() {
     for kind in SamplerKind::ALL {
-        let opts = ProgressiveOptions {
-            pass_samples: Some(3),
-            max_passes: 4,
-            ..Default::default()
-        };
-        let render = |threads: usize| {
-            let mut e = small_scene(kind);
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let r = pool.install(|| e.run_progressive(&opts)).unwrap();
-            assert_eq!(r.samples_per_pixel, 12);
-            film(&e)
-        };
-        let a = render(1);
-        assert_eq!(a, render(2), "{kind}");
-        assert_eq!(a, render(3), "{kind}");
+        for randomisation in Randomisation::ALL {
+            let opts = ProgressiveOptions {
+                pass_samples: Some(3),
+                max_passes: 4,
+                ..Default::default()
+            };
+            let render = |threads: usize| {
+                let mut e = small_scene(kind);
+                e.settings_mut().randomisation = randomisation;
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let r = pool.install(|| e.run_progressive(&opts)).unwrap();
+                assert_eq!(r.samples_per_pixel, 12);
+                (film(&e), r.error.unwrap())
+            };
+            let a = render(1);
+            assert_eq!(a, render(2), "{kind} {randomisation}");
+            assert_eq!(a, render(3), "{kind} {randomisation}");
+        }
     }
 }
 
-/// Independent passes are the same samples as one render with all of them.
+/// Independent and Sobol passes are the same samples as one render with all of them (a
+/// Sobol pass continues both replicates' sequences), so the same image and estimate.
 #[test]
-fn independent_passes_match_one_render() {
-    let mut e = small_scene(SamplerKind::Independent);
-    e.run_progressive(&ProgressiveOptions {
-        pass_samples: Some(4),
-        max_passes: 3,
-        ..Default::default()
-    })
-    .unwrap();
-    let a = film(&e);
-    e.settings_mut().samples = Some(12);
-    let r = e.run().unwrap();
-    assert!(r.progressive.is_none());
-    let b = film(&e);
-    let max = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .map(|(x, y)| (*x - *y).abs().max_element())
-        .fold(0.0, f64::max);
-    assert!(max < 1e-12, "{max}");
+fn independent_and_sobol_passes_match_one_render() {
+    for (kind, randomisation) in [
+        (SamplerKind::Independent, Randomisation::Paired),
+        (SamplerKind::Sobol, Randomisation::Paired),
+        (SamplerKind::Sobol, Randomisation::Single),
+    ] {
+        let mut e = small_scene(kind);
+        e.settings_mut().randomisation = randomisation;
+        let p = e
+            .run_progressive(&ProgressiveOptions {
+                pass_samples: Some(3),
+                max_passes: 4,
+                ..Default::default()
+            })
+            .unwrap();
+        let a = film(&e);
+        e.settings_mut().samples = Some(12);
+        let r = e.run().unwrap();
+        assert!(r.progressive.is_none());
+        let b = film(&e);
+        let max = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .map(|(x, y)| (*x - *y).abs().max_element())
+            .fold(0.0, f64::max);
+        assert!(max < 1e-12, "{kind} {randomisation}: {max}");
+        let (ea, eb) = (p.error.unwrap(), r.error.unwrap());
+        assert!(
+            (ea.rms - eb.rms).abs() < 1e-9 * eb.rms,
+            "{kind} {randomisation}: {ea} vs {eb}"
+        );
+        assert_eq!(
+            ea.scale.is_some(),
+            kind == SamplerKind::Sobol && randomisation == Randomisation::Paired
+        );
+    }
 }
 
 #[test]
@@ -427,6 +461,7 @@ fn loglog_slope_and_time_to_error() {
         .iter()
         .map(|&(x, y)| Point {
             sampler: SamplerKind::Sobol,
+            randomisation: Randomisation::Paired,
             spp: x as u32,
             seconds: x,
             rmse: y,

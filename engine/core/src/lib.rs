@@ -30,7 +30,7 @@ pub use hit::{ShapeHit, SurfaceHit, UvKind};
 pub use light::Light;
 pub use name::Name;
 pub use ray::Ray;
-pub use sampler::{SampleSet, Sampler, SamplerKind};
+pub use sampler::{Randomisation, SampleSet, Sampler, SamplerKind};
 pub use sampling::SampleStream;
 pub use settings::{Occlusion, RenderSettings, SampleMethod};
 pub use shape::{Shape, ShapeSet, ShapeTable, TraversalCost};

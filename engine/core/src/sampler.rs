@@ -8,15 +8,31 @@
 //! - [`SamplerKind::Independent`]: today's behaviour, exactly: the counter-based
 //!   [`SampleStream`], one dimension per number.
 //! - [`SamplerKind::Stratified`]: jittered strata. A set of `d` numbers over `n` samples uses
-//!   `k^d >= n` cells (`k = ceil(n^(1/d))`); sample `s` takes cell `pi(s)` of a hashed random
-//!   permutation `pi`, jittered inside it. Each sample is uniform on its own (unbiased) and no
-//!   two samples share a cell; when `n = k^d` this is plain jittered sampling.
+//!   `n = k_1 ... k_d` cells when `n` factors with no axis over twice another's count (every
+//!   power of two; see `strata`), else `k^d >= n` cells (`k = ceil(n^(1/d))`); sample `s` takes
+//!   cell `pi(s)` of a hashed random permutation `pi`, jittered inside it. Each sample is
+//!   uniform on its own (unbiased) and no two samples share a cell; when every cell has a
+//!   sample this is plain jittered sampling.
 //! - [`SamplerKind::Sobol`]: Owen-scrambled Sobol points (Burley 2020, crate `sobol_burley`),
 //!   seeded per (seed, pixel, dimension set): consecutive sample indices continue the same
 //!   sequence, so progressive passes keep improving the net. At most 2^16 samples per pixel.
 //!
 //! Stratification is over a [`SampleSet`]: `count` samples starting at global index `first`.
 //! A progressive pass is its own set (stratified) or the next stretch of the sequence (Sobol).
+//!
+//! ## Two randomisations ([`Randomisation::Paired`], the default)
+//!
+//! Stratified and Sobol samples are not independent, so their sample variance overestimates
+//! the error of the pixel mean. With `Paired`, the samples of a pixel are two interleaved,
+//! independently randomised patterns: global sample `g` belongs to *replicate* `g % 2` and is
+//! point `g / 2` of that replicate's Sobol sequence (seeded per replicate), or one of its
+//! stratified samples (each replicate stratifies its own samples of the set). The pixel mean is
+//! the mean of all samples; the two replicate means are independent and identically
+//! distributed (for an even count), so `(A - B)^2 / 4` is an unbiased estimate of the squared
+//! error of the mean ([`SampleSet::replicate`] says which replicate a sample is in). Splitting `n`
+//! samples into two patterns of `n / 2` costs a factor `2^(a - 1/2)` in error for an error
+//! rate `n^-a` (about 1.2 for `a = 0.75`). `Single` is one randomised pattern (the best
+//! samples; the error estimate is then only an upper bound). Independent samples ignore it.
 
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +79,47 @@ impl std::fmt::Display for SamplerKind {
     }
 }
 
+/// How stratified and Sobol samples are randomised, and so how their error can be estimated
+/// (independent samples are the same either way; see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+pub enum Randomisation {
+    /// Two interleaved, independently randomised patterns (replicates): the spread of their
+    /// means calibrates the error estimate.
+    #[default]
+    Paired,
+    /// One randomised pattern: a little less error at equal samples, and the sample-variance
+    /// error estimate is an upper bound.
+    Single,
+}
+
+impl Randomisation {
+    /// Both, in a fixed order.
+    pub const ALL: [Self; 2] = [Self::Paired, Self::Single];
+
+    /// Lower-case name, as on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paired => "paired",
+            Self::Single => "single",
+        }
+    }
+
+    /// Parses a lower-case name.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown randomisation `{s}`; use paired or single"))
+    }
+}
+
+impl std::fmt::Display for Randomisation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Largest number of samples a Sobol pixel can take (`sobol_burley`'s sequence length).
 pub const MAX_SOBOL_SAMPLES: u32 = 1 << 16;
 
@@ -78,9 +135,29 @@ pub struct SampleSet {
     pub first: u32,
     /// Samples per pixel in this set.
     pub count: u32,
+    /// One or two randomised patterns (stratified and Sobol only).
+    pub randomisation: Randomisation,
 }
 
 impl SampleSet {
+    /// Whether samples fall into two replicates (stratified or Sobol, [`Randomisation::Paired`]).
+    #[inline]
+    #[must_use]
+    pub fn paired(&self) -> bool {
+        self.kind != SamplerKind::Independent && self.randomisation == Randomisation::Paired
+    }
+
+    /// The replicate (0 or 1) of local sample `s`; always 0 unless [`Self::paired`].
+    #[inline]
+    #[must_use]
+    pub fn replicate(&self, s: u32) -> usize {
+        if self.paired() {
+            (self.first.wrapping_add(s) % 2) as usize
+        } else {
+            0
+        }
+    }
+
     /// The sampler for local sample `s` (`0..count`) of `pixel` (row-major index), positioned
     /// at the camera's dimensions (the first 2-d set).
     #[inline]
@@ -144,18 +221,33 @@ impl Sampler {
                 }
             }
             SamplerKind::Stratified => {
-                let n = self.set.count.max(1);
-                let k = cells_per_axis(n, D as u32);
-                let cells = k.pow(D as u32);
-                let key = mix64(
-                    self.set.seed
-                        ^ mix64(
-                            self.pixel ^ 0x5a17_u64.wrapping_mul(u64::from(self.set.first) + 1),
-                        )
-                        ^ mix64(u64::from(set_index).wrapping_add(0xc0ff_ee00)),
+                // The samples of this set in this sample's replicate, and its place among them.
+                let (local, count, replicate) = if self.set.paired() {
+                    let first = u64::from(self.set.first);
+                    let g = first + u64::from(self.local);
+                    let r = g % 2;
+                    // First index of the set with parity r, and how many the set has.
+                    let g0 = first + (r + 2 - first % 2) % 2;
+                    let end = first + u64::from(self.set.count);
+                    let count = if g0 < end { (end - 1 - g0) / 2 + 1 } else { 0 };
+                    (((g - g0) / 2) as u32, count as u32, r + 1)
+                } else {
+                    (self.local, self.set.count, 0)
+                };
+                let axes = strata::<D>(count.max(1));
+                let cells: u32 = axes.iter().product();
+                let key = with_replicate(
+                    mix64(
+                        self.set.seed
+                            ^ mix64(
+                                self.pixel ^ 0x5a17_u64.wrapping_mul(u64::from(self.set.first) + 1),
+                            )
+                            ^ mix64(u64::from(set_index).wrapping_add(0xc0ff_ee00)),
+                    ),
+                    replicate,
                 );
-                let mut cell = permute(self.local, cells, key as u32);
-                for v in &mut out {
+                let mut cell = permute(local, cells, key as u32);
+                for (v, &k) in out.iter_mut().zip(&axes) {
                     let digit = cell % k;
                     cell /= k;
                     let jitter = self.stream.next_f64();
@@ -163,10 +255,18 @@ impl Sampler {
                 }
             }
             SamplerKind::Sobol => {
-                let seed =
+                let g = self.set.first.wrapping_add(self.local);
+                let (index, replicate) = if self.set.paired() {
+                    (g / 2, u64::from(g % 2) + 1)
+                } else {
+                    (g, 0)
+                };
+                let seed = with_replicate(
                     mix64(self.set.seed ^ mix64(self.pixel.wrapping_add(0x50b0_1000_0000_0001)))
-                        ^ mix64(u64::from(set_index).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x0b01);
-                let index = self.set.first.wrapping_add(self.local) % MAX_SOBOL_SAMPLES;
+                        ^ mix64(u64::from(set_index).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x0b01),
+                    replicate,
+                );
+                let index = index % MAX_SOBOL_SAMPLES;
                 let p = sobol_burley::sample_4d(index, 0, (seed ^ (seed >> 32)) as u32);
                 // Sobol points are f32 (24 bits); one extra hashed bit-fill keeps them off the
                 // f32 lattice without moving them out of their Sobol cell (< 2^-24).
@@ -180,7 +280,59 @@ impl Sampler {
     }
 }
 
+/// The key of `replicate` (1 or 2) derived from `key` by a full rehash, so the two
+/// replicates' permutations and scrambles are unrelated (XOR-ing a fixed constant into the key
+/// is not enough: a 2-of-4-cell permutation keyed by `p` and `p ^ c` can be complementary,
+/// which correlates the replicates); replicate 0 (one randomisation) keeps `key` itself.
+#[inline]
+fn with_replicate(key: u64, replicate: u64) -> u64 {
+    if replicate == 0 {
+        key
+    } else {
+        mix64(key ^ mix64(replicate.wrapping_mul(0x2545_f491_4f6c_dd1d)))
+    }
+}
+
 const ONE_BELOW: f64 = 1.0 - f64::EPSILON / 2.0;
+
+/// Cells per axis for `n` stratified samples of a `D`-dimensional set: `n` itself as a product
+/// `k_1 ... k_D` (prime factors, largest first, each to the axis with the fewest cells so far)
+/// when no axis has more than twice the cells of another (every power of two, `k^D`, 6, 12,
+/// ...): then every cell holds exactly one sample. Otherwise `k^D >= n` cells,
+/// `k = ceil(n^(1/D))`, of which the samples take `n` distinct ones.
+fn strata<const D: usize>(n: u32) -> [u32; D] {
+    let mut axes = [1u32; D];
+    // Prime factors in ascending order (at most 32 of them for a u32).
+    let (mut factors, mut len) = ([0u32; 32], 0);
+    let (mut rest, mut p) = (n, 2u32);
+    while rest > 1 {
+        if u64::from(p) * u64::from(p) > u64::from(rest) {
+            factors[len] = rest;
+            len += 1;
+            break;
+        }
+        if rest % p == 0 {
+            factors[len] = p;
+            len += 1;
+            rest /= p;
+        } else {
+            p += 1;
+        }
+    }
+    for &f in factors[..len].iter().rev() {
+        let j = (0..D).min_by_key(|&j| axes[j]).unwrap_or(0);
+        axes[j] *= f;
+    }
+    let (lo, hi) = (
+        axes.iter().copied().min().unwrap_or(1),
+        axes.iter().copied().max().unwrap_or(1),
+    );
+    if hi <= 2 * lo {
+        axes
+    } else {
+        [cells_per_axis(n, D as u32); D]
+    }
+}
 
 /// Smallest `k` with `k^d >= n`.
 fn cells_per_axis(n: u32, d: u32) -> u32 {
@@ -239,6 +391,7 @@ mod tests {
             seed: 11,
             first: 0,
             count,
+            randomisation: Randomisation::Single,
         }
     }
 
@@ -293,6 +446,88 @@ mod tests {
                     assert_eq!(x, y);
                     assert!(x.iter().all(|v| (0.0..1.0).contains(v)), "{kind}: {x:?}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn strata_are_factors_of_the_count_when_balanced() {
+        assert_eq!(strata::<2>(2), [2, 1]);
+        assert_eq!(strata::<2>(8), [4, 2]);
+        assert_eq!(strata::<2>(16), [4, 4]);
+        assert_eq!(strata::<2>(12), [3, 4]);
+        assert_eq!(strata::<3>(32), [4, 4, 2]);
+        assert_eq!(strata::<3>(27), [3, 3, 3]);
+        // Unbalanced factorings fall back to k^d >= n cells.
+        assert_eq!(strata::<2>(7), [3, 3]);
+        assert_eq!(strata::<2>(10), [4, 4]);
+        assert_eq!(strata::<3>(1), [1, 1, 1]);
+    }
+
+    fn paired(kind: SamplerKind, first: u32, count: u32) -> SampleSet {
+        SampleSet {
+            kind,
+            seed: 3,
+            first,
+            count,
+            randomisation: Randomisation::Paired,
+        }
+    }
+
+    #[test]
+    fn paired_replicates_interleave_and_stratify_separately() {
+        // Independent samples have no replicates.
+        assert!(!paired(SamplerKind::Independent, 0, 8).paired());
+        let s = paired(SamplerKind::Stratified, 0, 8);
+        assert_eq!((s.replicate(0), s.replicate(1), s.replicate(6)), (0, 1, 0));
+        // Odd first index (a progressive pass of 3): parity of the global index.
+        assert_eq!(paired(SamplerKind::Sobol, 3, 3).replicate(0), 1);
+        // Each replicate's 8 samples fill the 4 x 2 cells once each.
+        let s = paired(SamplerKind::Stratified, 0, 16);
+        for r in 0..2 {
+            let mut cells = std::collections::HashSet::new();
+            for i in (r..16).step_by(2) {
+                let [x, y] = s.sampler(5, i).next_2d();
+                assert!(
+                    cells.insert(((x * 4.0) as u32, (y * 2.0) as u32)),
+                    "{r} {i}"
+                );
+            }
+        }
+        // Sobol: global sample g is point g / 2 of replicate g % 2, whatever the pass.
+        let whole = paired(SamplerKind::Sobol, 0, 12);
+        let pass = paired(SamplerKind::Sobol, 5, 7);
+        for i in 0..7 {
+            assert_eq!(
+                pass.sampler(9, i).next_2d(),
+                whole.sampler(9, i + 5).next_2d()
+            );
+        }
+    }
+
+    /// The replicates are independent: over many pixels `(A - B)^2 / 4` averages to the mean
+    /// squared error of the pixel mean (a quarter disk's area), for both QMC samplers.
+    #[test]
+    fn replicate_estimate_is_unbiased() {
+        let exact = std::f64::consts::PI * 0.64 / 4.0;
+        for kind in [SamplerKind::Stratified, SamplerKind::Sobol] {
+            for n in [4u32, 8, 16] {
+                let (mut sq, mut v) = (0.0, 0.0);
+                let pixels = 20_000;
+                for pixel in 0..pixels {
+                    let s = paired(kind, 0, n);
+                    let mut sum = [0.0; 2];
+                    for i in 0..n {
+                        let [x, y] = s.sampler(pixel, i).next_2d();
+                        sum[s.replicate(i)] += f64::from(u32::from(x * x + y * y < 0.64));
+                    }
+                    let (a, b) = (sum[0] / f64::from(n / 2), sum[1] / f64::from(n / 2));
+                    sq += ((a + b) / 2.0 - exact).powi(2);
+                    v += (a - b).powi(2) / 4.0;
+                }
+                // 20 000 one-degree-of-freedom terms: the ratio's standard error is ~1 %.
+                let ratio = v / sq;
+                assert!((0.93..1.07).contains(&ratio), "{kind} {n}: {ratio}");
             }
         }
     }

@@ -72,6 +72,11 @@ pub struct RenderSettings {
     /// (`Independent`, `Stratified` or `Sobol`); the `Uniform` pixel grid is unaffected.
     #[serde(skip_serializing_if = "is_independent")]
     pub sampler: crate::SamplerKind,
+    /// `Paired` (default): stratified and Sobol samples are two interleaved, independently
+    /// randomised patterns, whose spread calibrates the error estimate; `Single`: one pattern
+    /// (slightly less error, and the estimate is an upper bound). Independent sampling ignores it.
+    #[serde(skip_serializing_if = "is_paired")]
+    pub randomisation: crate::Randomisation,
     /// Samples per pixel with `sample_method: Random`, instead of `supersample` squared
     /// (any count, e.g. 2 or 8); ignored by the `Uniform` grid.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -94,6 +99,7 @@ impl Default for RenderSettings {
             occlusion: None,
             seed: 0,
             sampler: crate::SamplerKind::Independent,
+            randomisation: crate::Randomisation::Paired,
             samples: None,
             output: None,
         }
@@ -117,4 +123,9 @@ impl RenderSettings {
 #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
 fn is_independent(k: &crate::SamplerKind) -> bool {
     *k == crate::SamplerKind::Independent
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_paired(r: &crate::Randomisation) -> bool {
+    *r == crate::Randomisation::Paired
 }

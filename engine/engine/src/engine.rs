@@ -534,6 +534,7 @@ impl Engine {
                 seed: self.settings.seed,
                 first,
                 count: spp,
+                randomisation: self.settings.randomisation,
             });
             let pass_start = Instant::now();
             let (film, t, c, capture, pass_stats) = self.run_tiles(tile_stages, film_from);

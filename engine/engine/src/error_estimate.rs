@@ -1,22 +1,37 @@
-//! Every render's estimate of its own error: the standard error of each pixel's mean, from
-//! the sample variance of the pixel's samples.
+//! Every render's estimate of its own error: the standard error of each pixel's mean.
 //!
 //! For pixel `i` with `n` finite samples of mean `m` and (unbiased) sample variance `s^2` per
-//! channel, the mean's squared error is estimated as `s^2 / n`; over the image:
+//! channel, `u_i = s^2 / n` estimates the mean's squared error when the samples are
+//! independent. Stratified and Sobol samples are not: their error is smaller than `s^2 / n`
+//! says (1.1 to 3.5 times with one randomisation in `docs/convergence.md`). So with those
+//! samplers (and [`Paired`](raystage_core::Randomisation::Paired), the default) every pixel's
+//! samples are two independently randomised, interleaved replicates (see
+//! [`raystage_core::sampler`]), with means `A` and `B` over `n_A` and `n_B` samples, and
 //!
-//! - `rms`: `sqrt(mean over pixels and channels of s^2 / n)`, directly comparable with the RMSE
-//!   against a reference;
+//! `v_i = (A - B)^2 n_A n_B / n^2`
+//!
+//! is the replicate estimate of the squared error of the pixel mean: unbiased for
+//! `n_A = n_B` (then `(A - B)^2 / 4`), and for unequal halves when the error falls as `1 / n`.
+//! One pixel's `v_i` has a single degree of freedom, far too noisy on its own, but sums over
+//! the image are accurate, so the estimate is the sample variance **rescaled by the image's
+//! measured ratio** `scale = sum v_i / sum u_i` (over pixels with both replicates). Over the
+//! image:
+//!
+//! - `rms`: `sqrt(scale * mean over pixels and channels of s^2 / n)` (`= sqrt(mean v_i)` when
+//!   every pixel has both replicates), directly comparable with the RMSE against a reference;
 //! - `mean`, `p95`: mean and 95th percentile of the per-pixel standard errors
-//!   `sqrt(mean over channels of s^2 / n)`;
-//! - `relative`: `sqrt(mean of (s^2 / n) / (m^2 + 0.01))`, comparable with the square root of the
-//!   relative MSE `(x - ref)^2 / (ref^2 + 0.01)`.
+//!   `sqrt(scale * mean over channels of s^2 / n)` (also [`PixelStats::std_error_film`]): the
+//!   sample variance's shape, at the replicates' level;
+//! - `relative`: `sqrt(scale_rel * mean of (s^2 / n) / (m^2 + 0.01))`, `scale_rel` the same
+//!   ratio with each pixel weighted by `1 / (m^2 + 0.01)`; comparable with the square root of
+//!   the relative MSE `(x - ref)^2 / (ref^2 + 0.01)`.
 //!
-//! With independent samples `s^2 / n` is unbiased for the mean's variance. Stratified and
-//! Sobol samples are not independent: their true error is smaller than the sample variance
-//! says, so the estimate is then an upper bound (how much higher is in `docs/convergence.md`).
-//! Pixels with fewer than two samples have no estimate and are left out (`unknown_pixels`).
+//! With independent samples (or [`Single`](raystage_core::Randomisation::Single)) the scale
+//! is 1: `s^2 / n` is unbiased for independent samples and an upper bound for a single
+//! stratified or Sobol pattern. Pixels with fewer than two samples have no estimate and are
+//! left out (`unknown_pixels`).
 
-use raystage_core::Rgb;
+use raystage_core::{Rgb, SampleSet};
 use serde::Serialize;
 
 use crate::{Film, Tile};
@@ -33,6 +48,10 @@ pub struct PixelAccumulator {
     pub sum_sq: Rgb,
     /// Number of finite samples.
     pub n: u32,
+    /// Sum of the samples of replicate 1 (replicate 0 is the rest; zero unless paired).
+    pub sum_1: Rgb,
+    /// Number of finite samples of replicate 1.
+    pub n_1: u32,
 }
 
 impl PixelAccumulator {
@@ -42,6 +61,20 @@ impl PixelAccumulator {
         self.sum += o.sum;
         self.sum_sq += o.sum_sq;
         self.n += o.n;
+        self.sum_1 += o.sum_1;
+        self.n_1 += o.n_1;
+    }
+
+    /// Adds one finite sample of `replicate` (0 or 1).
+    #[inline]
+    pub fn add(&mut self, c: Rgb, replicate: usize) {
+        self.sum += c;
+        self.sum_sq += c * c;
+        self.n += 1;
+        if replicate == 1 {
+            self.sum_1 += c;
+            self.n_1 += 1;
+        }
     }
 
     /// Mean of the samples (black without samples, as `reduce-supersamples`).
@@ -54,7 +87,9 @@ impl PixelAccumulator {
         }
     }
 
-    /// Estimated squared error of the mean per channel, `s^2 / n`; `None` below two samples.
+    /// The sample-variance estimate of the mean's squared error per channel, `s^2 / n`
+    /// (unbiased for independent samples, an upper bound for stratified and Sobol ones);
+    /// `None` below two samples.
     #[must_use]
     pub fn mean_variance(&self) -> Option<Rgb> {
         if self.n < 2 {
@@ -64,6 +99,19 @@ impl PixelAccumulator {
         let m = self.sum / n;
         let var = ((self.sum_sq - self.sum * m) / (n - 1.0)).max(Rgb::ZERO);
         Some(var / n)
+    }
+
+    /// The replicate estimate of the mean's squared error per channel,
+    /// `(A - B)^2 n_A n_B / n^2`; `None` unless both replicates have samples.
+    #[must_use]
+    pub fn replicate_variance(&self) -> Option<Rgb> {
+        let n0 = self.n - self.n_1;
+        if n0 == 0 || self.n_1 == 0 {
+            return None;
+        }
+        let (n0, n1, n) = (f64::from(n0), f64::from(self.n_1), f64::from(self.n));
+        let d = (self.sum - self.sum_1) / n0 - self.sum_1 / n1;
+        Some(d * d * (n0 * n1 / (n * n)))
     }
 }
 
@@ -75,6 +123,9 @@ pub struct PixelStats {
     pub width: u32,
     /// Height.
     pub height: u32,
+    /// Whether the samples are two replicates ([`SampleSet::paired`]): the estimate is then
+    /// calibrated by them.
+    pub paired: bool,
     /// One accumulator per pixel.
     pub pixels: Vec<PixelAccumulator>,
 }
@@ -98,16 +149,42 @@ impl PixelStats {
         }
     }
 
-    /// The image of per-channel standard errors of the pixel means (0 where unknown).
+    /// The measured ratios of the replicate estimate to the sample variance, `(scale,
+    /// scale_rel)` (see the module documentation); `None` unless paired with some spread.
+    #[must_use]
+    pub fn scales(&self) -> Option<(f64, f64)> {
+        if !self.paired {
+            return None;
+        }
+        let (mut v, mut u, mut v_rel, mut u_rel) = (0.0, 0.0, 0.0, 0.0);
+        for p in &self.pixels {
+            let (Some(a), Some(b)) = (p.replicate_variance(), p.mean_variance()) else {
+                continue;
+            };
+            let w = (p.mean() * p.mean() + RELATIVE_EPSILON).recip();
+            v += a.element_sum();
+            u += b.element_sum();
+            v_rel += (a * w).element_sum();
+            u_rel += (b * w).element_sum();
+        }
+        (u > 0.0 && u_rel > 0.0).then(|| (v / u, v_rel / u_rel))
+    }
+
+    /// The image of per-channel standard errors of the pixel means (0 where unknown): the
+    /// sample variance times the measured scale.
     #[must_use]
     pub fn std_error_film(&self) -> Film {
+        let scale = self.scales().map_or(1.0, |s| s.0);
         Film {
             width: self.width,
             height: self.height,
             pixels: self
                 .pixels
                 .iter()
-                .map(|p| p.mean_variance().map_or(Rgb::ZERO, |v| v.map(f64::sqrt)))
+                .map(|p| {
+                    p.mean_variance()
+                        .map_or(Rgb::ZERO, |v| (v * scale).map(f64::sqrt))
+                })
                 .collect(),
         }
     }
@@ -115,6 +192,8 @@ impl PixelStats {
     /// The summary; `None` when no pixel has two samples.
     #[must_use]
     pub fn estimate(&self) -> Option<ErrorEstimate> {
+        let scales = self.scales();
+        let (scale, scale_rel) = scales.unwrap_or((1.0, 1.0));
         let mut se = Vec::with_capacity(self.pixels.len());
         let (mut sq, mut rel, mut min_n, mut max_n) = (0.0, 0.0, u32::MAX, 0u32);
         for p in &self.pixels {
@@ -126,7 +205,7 @@ impl PixelStats {
             let m = p.mean();
             sq += v.element_sum() / 3.0;
             rel += (v / (m * m + RELATIVE_EPSILON)).element_sum() / 3.0;
-            se.push((v.element_sum() / 3.0).sqrt());
+            se.push((scale * v.element_sum() / 3.0).sqrt());
         }
         if se.is_empty() {
             return None;
@@ -136,14 +215,15 @@ impl PixelStats {
         se.sort_by(f64::total_cmp);
         let p95 = se[((se.len() - 1) as f64 * 0.95).round() as usize];
         Some(ErrorEstimate {
-            rms: (sq / k).sqrt(),
+            rms: (scale * sq / k).sqrt(),
             mean,
             p95,
-            relative: (rel / k).sqrt(),
+            relative: (scale_rel * rel / k).sqrt(),
             pixels: se.len() as u64,
             unknown_pixels: (self.pixels.len() - se.len()) as u64,
             samples_min: min_n,
             samples_max: max_n,
+            scale: scales.map(|s| s.0),
         })
     }
 }
@@ -157,7 +237,8 @@ pub struct ErrorEstimate {
     pub mean: f64,
     /// 95th percentile over pixels of the standard error.
     pub p95: f64,
-    /// Root mean square relative error, `sqrt(mean((s^2/n) / (m^2 + 0.01)))`.
+    /// Root mean square relative error, `sqrt(mean((s^2/n) / (m^2 + 0.01)))` (times the
+    /// relative scale when paired).
     pub relative: f64,
     /// Pixels with an estimate (at least two finite samples).
     pub pixels: u64,
@@ -167,6 +248,11 @@ pub struct ErrorEstimate {
     pub samples_min: u32,
     /// Most finite samples in a pixel.
     pub samples_max: u32,
+    /// With two replicates: the measured ratio of the replicate estimate to the sample
+    /// variance `s^2 / n`, which the sample-variance figures were multiplied by (below 1:
+    /// the samples beat independent ones). `None`: independent samples or one randomisation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
 }
 
 impl std::fmt::Display for ErrorEstimate {
@@ -175,25 +261,31 @@ impl std::fmt::Display for ErrorEstimate {
             f,
             "estimated error: rms {:.3e}, mean {:.3e}, p95 {:.3e}, relative {:.3e}",
             self.rms, self.mean, self.p95, self.relative
-        )
+        )?;
+        if let Some(s) = self.scale {
+            write!(f, " (sample variance x {s:.3}, from two replicates)")?;
+        }
+        Ok(())
     }
 }
 
 /// Adds a tile's shaded samples to its band's accumulators (`at` maps the tile's pixel index
-/// to the band's).
-pub fn accumulate_tile(tile: &Tile, band: &mut [PixelAccumulator], at: impl Fn(usize) -> usize) {
+/// to the band's); `set` says which replicate each sample is in.
+pub fn accumulate_tile(
+    tile: &Tile,
+    set: &SampleSet,
+    band: &mut [PixelAccumulator],
+    at: impl Fn(usize) -> usize,
+) {
     let spp = tile.spp as usize;
     if tile.samples.len() != tile.pixel_count() * spp {
         return; // shading did not run
     }
     for i in 0..tile.pixel_count() {
         let a = &mut band[at(i)];
-        for s in i * spp..(i + 1) * spp {
-            if tile.valid[s] {
-                let c = tile.samples[s];
-                a.sum += c;
-                a.sum_sq += c * c;
-                a.n += 1;
+        for (s, k) in (i * spp..(i + 1) * spp).enumerate() {
+            if tile.valid[k] {
+                a.add(tile.samples[k], set.replicate(s as u32));
             }
         }
     }
@@ -259,4 +351,51 @@ pub struct ProgressiveSummary {
     pub passes: Vec<PassRecord>,
     /// Why it stopped.
     pub stop: StopReason,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pixel(samples: &[(f64, usize)]) -> PixelAccumulator {
+        let mut a = PixelAccumulator::default();
+        for &(v, r) in samples {
+            a.add(Rgb::splat(v), r);
+        }
+        a
+    }
+
+    #[test]
+    fn replicate_variance_is_the_spread_of_the_two_means() {
+        // A = 1 (samples 0, 2), B = 3 (samples 4, 2): (A - B)^2 / 4 = 1.
+        let p = pixel(&[(0.0, 0), (4.0, 1), (2.0, 0), (2.0, 1)]);
+        assert_eq!(p.replicate_variance(), Some(Rgb::splat(1.0)));
+        assert_eq!(p.mean(), Rgb::splat(2.0));
+        // Sample variance 8/3, over n = 4.
+        assert!((p.mean_variance().unwrap().x - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(pixel(&[(1.0, 0), (2.0, 0)]).replicate_variance(), None);
+    }
+
+    #[test]
+    fn paired_estimate_rescales_the_sample_variance() {
+        let a = pixel(&[(0.0, 0), (4.0, 1), (2.0, 0), (2.0, 1)]);
+        let b = pixel(&[(1.0, 0), (1.0, 1), (5.0, 0), (5.0, 1)]); // A = B: no spread
+        let mut stats = PixelStats {
+            width: 2,
+            height: 1,
+            paired: false,
+            pixels: vec![a, b],
+        };
+        let plain = stats.estimate().unwrap();
+        assert_eq!(plain.scale, None);
+        stats.paired = true;
+        let e = stats.estimate().unwrap();
+        // sum v = 1 + 0, sum s^2/n = 2/3 + 4/3 per channel: scale 1/2, rms sqrt(mean v).
+        let s = e.scale.unwrap();
+        assert!((s - 0.5).abs() < 1e-12, "{s}");
+        assert!((e.rms - 0.5f64.sqrt()).abs() < 1e-12, "{e}");
+        assert!((e.rms - plain.rms * s.sqrt()).abs() < 1e-12);
+        let film = stats.std_error_film();
+        assert!((film.pixels[0].x - (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
 }

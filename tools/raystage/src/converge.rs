@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
-use raystage_core::{SampleMethod, SamplerKind};
+use raystage_core::{Randomisation, SampleMethod, SamplerKind};
 use raystage_engine::error_estimate::{PixelStats, RELATIVE_EPSILON};
 use raystage_engine::{Engine, Film};
 
@@ -35,6 +35,11 @@ pub struct ConvergeArgs {
     /// Samplers, comma separated (independent, stratified, sobol).
     #[arg(long, value_delimiter = ',', default_value = "independent,stratified,sobol", value_parser = SamplerKind::parse)]
     pub sampler: Vec<SamplerKind>,
+    /// Randomisations of the measured stratified and Sobol renders, comma separated: `paired`
+    /// (two replicates, calibrated estimate) and/or `single` (one pattern, upper-bound
+    /// estimate), one curve each. Default: the scene's (`paired` unless it says otherwise).
+    #[arg(long, value_delimiter = ',', value_parser = Randomisation::parse)]
+    pub randomisation: Vec<Randomisation>,
     /// Image size WxH instead of the scene's.
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
@@ -63,14 +68,34 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((p(w)?, p(h)?))
 }
 
-/// One sampler's measurements, in `--spp` order.
+/// One sampler's measurements, in `--spp` order (all with the same randomisation).
 pub type Curve = (SamplerKind, Vec<Point>);
+
+/// A curve's name: the sampler, with ` (single)` for one stratified or Sobol randomisation.
+#[must_use]
+pub fn label(kind: SamplerKind, randomisation: Randomisation) -> String {
+    if kind != SamplerKind::Independent && randomisation == Randomisation::Single {
+        format!("{kind} (single)")
+    } else {
+        kind.to_string()
+    }
+}
+
+fn curve_label((kind, pts): &Curve) -> String {
+    label(
+        *kind,
+        pts.first()
+            .map_or(Randomisation::Paired, |p| p.randomisation),
+    )
+}
 
 /// One measured render.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Point {
     /// Sampler.
     pub sampler: SamplerKind,
+    /// Its randomisation (stratified and Sobol).
+    pub randomisation: Randomisation,
     /// Samples per pixel.
     pub spp: u32,
     /// Wall seconds of the render (best of a few repeats for short renders).
@@ -170,6 +195,7 @@ pub fn measure(e: &mut Engine, kind: SamplerKind, spp: u32, reference: &Film) ->
     let est = stats.as_ref().and_then(PixelStats::estimate);
     Ok(Point {
         sampler: kind,
+        randomisation: e.settings().randomisation,
         spp,
         seconds,
         rmse,
@@ -201,7 +227,7 @@ pub fn auto_reference(
 ) -> Result<Reference> {
     let text = std::fs::read(scene).with_context(|| format!("cannot read {}", scene.display()))?;
     let mut e = load(scene, size)?;
-    let key = format!("v1|{:?}|{kind}|{spp}|{REFERENCE_SEED}", e.settings());
+    let key = format!("v2|{:?}|{kind}|{spp}|{REFERENCE_SEED}", e.settings());
     let mut bytes = text;
     bytes.extend_from_slice(key.as_bytes());
     let hash = fnv1a(&bytes);
@@ -348,11 +374,13 @@ pub fn time_to_error(points: &[Point], error: f64) -> Option<f64> {
     })
 }
 
-fn color(kind: SamplerKind) -> &'static str {
-    match kind {
-        SamplerKind::Independent => "#d62728",
-        SamplerKind::Stratified => "#1f77b4",
-        SamplerKind::Sobol => "#2ca02c",
+fn color(kind: SamplerKind, randomisation: Randomisation) -> &'static str {
+    match (kind, randomisation) {
+        (SamplerKind::Independent, _) => "#d62728",
+        (SamplerKind::Stratified, Randomisation::Paired) => "#1f77b4",
+        (SamplerKind::Stratified, Randomisation::Single) => "#17becf",
+        (SamplerKind::Sobol, Randomisation::Paired) => "#2ca02c",
+        (SamplerKind::Sobol, Randomisation::Single) => "#bcbd22",
     }
 }
 
@@ -429,8 +457,14 @@ pub fn svg_plot(title: &str, curves: &[Curve]) -> String {
         (t + h - b) / 2.0,
         (t + h - b) / 2.0
     );
-    for (i, (kind, pts)) in curves.iter().enumerate() {
-        let c = color(*kind);
+    for (i, curve) in curves.iter().enumerate() {
+        let pts = &curve.1;
+        let kind = escape(&curve_label(curve));
+        let c = color(
+            curve.0,
+            pts.first()
+                .map_or(Randomisation::Paired, |p| p.randomisation),
+        );
         let line: Vec<String> = pts
             .iter()
             .filter(|p| p.seconds > 0.0 && p.rmse > 0.0)
@@ -501,15 +535,16 @@ fn escape(s: &str) -> String {
 #[must_use]
 pub fn csv(curves: &[Curve]) -> String {
     let mut s = String::from(
-        "sampler,spp,seconds,rmse,rel_mse,estimated_error,estimated_rel_mse,estimated_over_measured\n",
+        "sampler,randomisation,spp,seconds,rmse,rel_mse,estimated_error,estimated_rel_mse,estimated_over_measured\n",
     );
     for (_, pts) in curves {
         for p in pts {
             let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
             let _ = writeln!(
                 s,
-                "{},{},{:.6},{:.6e},{:.6e},{},{},{}",
+                "{},{},{},{:.6},{:.6e},{:.6e},{},{},{}",
                 p.sampler,
+                p.randomisation,
                 p.spp,
                 p.seconds,
                 p.rmse,
@@ -578,16 +613,30 @@ pub fn converge(args: &ConvergeArgs) -> Result<(Reference, Vec<Curve>)> {
         )?,
     };
     let mut e = load(&args.scene, args.size)?;
+    let randomisations = if args.randomisation.is_empty() {
+        vec![e.settings().randomisation]
+    } else {
+        args.randomisation.clone()
+    };
     let mut curves = Vec::new();
     for &kind in &args.sampler {
-        let mut pts = Vec::new();
-        for &spp in &args.spp {
-            if spp == 0 {
-                bail!("--spp counts must be at least 1");
+        // Independent samples are the same with either randomisation: one curve.
+        let n = if kind == SamplerKind::Independent {
+            1
+        } else {
+            randomisations.len()
+        };
+        for &r in &randomisations[..n] {
+            e.settings_mut().randomisation = r;
+            let mut pts = Vec::new();
+            for &spp in &args.spp {
+                if spp == 0 {
+                    bail!("--spp counts must be at least 1");
+                }
+                pts.push(measure(&mut e, kind, spp, &reference.film)?);
             }
-            pts.push(measure(&mut e, kind, spp, &reference.film)?);
+            curves.push((kind, pts));
         }
-        curves.push((kind, pts));
     }
     Ok((reference, curves))
 }
@@ -631,14 +680,14 @@ pub fn run(args: &ConvergeArgs) -> Result<()> {
         println!("reference estimated error: {r:.3e}");
     }
     println!(
-        "{:<12} {:>6} {:>10} {:>11} {:>11} {:>11} {:>8}",
+        "{:<21} {:>6} {:>10} {:>11} {:>11} {:>11} {:>8}",
         "sampler", "spp", "seconds", "RMSE", "relMSE", "estimated", "est/RMSE"
     );
     for (_, pts) in &curves {
         for p in pts {
             println!(
-                "{:<12} {:>6} {:>10.4} {:>11.3e} {:>11.3e} {:>11} {:>8}",
-                p.sampler.name(),
+                "{:<21} {:>6} {:>10.4} {:>11.3e} {:>11.3e} {:>11} {:>8}",
+                label(p.sampler, p.randomisation),
                 p.spp,
                 p.seconds,
                 p.rmse,
@@ -650,7 +699,8 @@ pub fn run(args: &ConvergeArgs) -> Result<()> {
         }
     }
     println!("slopes (least squares in log-log):");
-    for (kind, pts) in &curves {
+    for curve in &curves {
+        let pts = &curve.1;
         let by_time = loglog_slope(&pts.iter().map(|p| (p.seconds, p.rmse)).collect::<Vec<_>>());
         let by_spp = loglog_slope(
             &pts.iter()
@@ -659,8 +709,8 @@ pub fn run(args: &ConvergeArgs) -> Result<()> {
         );
         let f = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{v:.3}"));
         println!(
-            "  {:<12} RMSE vs seconds {:>7}   RMSE vs spp {:>7}",
-            kind.name(),
+            "  {:<21} RMSE vs seconds {:>7}   RMSE vs spp {:>7}",
+            curve_label(curve),
             f(by_time),
             f(by_spp)
         );
@@ -672,11 +722,12 @@ pub fn run(args: &ConvergeArgs) -> Result<()> {
         .reduce(f64::max);
     if let Some(target) = target {
         println!("time to reach RMSE {target:.3e}:");
-        for (kind, pts) in &curves {
+        for curve in &curves {
             println!(
-                "  {:<12} {}",
-                kind.name(),
-                time_to_error(pts, target).map_or("not reached".into(), |t| format!("{t:.4} s"))
+                "  {:<21} {}",
+                curve_label(curve),
+                time_to_error(&curve.1, target)
+                    .map_or("not reached".into(), |t| format!("{t:.4} s"))
             );
         }
     }

@@ -53,6 +53,11 @@ enum Command {
         /// (overrides the scene's `sampler`).
         #[arg(long, value_parser = parse_sampler)]
         sampler: Option<raystage_core::SamplerKind>,
+        /// `paired` (default): stratified and Sobol samples are two independently randomised
+        /// patterns, which calibrate the error estimate; `single`: one pattern (a little less
+        /// error; the estimate is then an upper bound). Overrides the scene's `randomisation`.
+        #[arg(long, value_parser = raystage_core::Randomisation::parse)]
+        randomisation: Option<raystage_core::Randomisation>,
         /// Render progressively (passes of samples) for at most this many seconds.
         #[arg(long, value_name = "SECONDS")]
         time_budget: Option<f64>,
@@ -146,6 +151,7 @@ fn run(cli: Cli) -> Result<()> {
             stats_json,
             force_all,
             sampler,
+            randomisation,
             time_budget,
             target_error,
             pass_samples,
@@ -159,6 +165,7 @@ fn run(cli: Cli) -> Result<()> {
                 stats_json,
                 force_all,
                 sampler,
+                randomisation,
                 time_budget,
                 target_error,
                 pass_samples,
@@ -324,6 +331,7 @@ struct RenderOptions {
     stats_json: Option<PathBuf>,
     force_all: bool,
     sampler: Option<raystage_core::SamplerKind>,
+    randomisation: Option<raystage_core::Randomisation>,
     time_budget: Option<f64>,
     target_error: Option<f64>,
     pass_samples: Option<u32>,
@@ -358,6 +366,9 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
     }
     if let Some(k) = o.sampler {
         e.settings_mut().sampler = k;
+    }
+    if let Some(r) = o.randomisation {
+        e.settings_mut().randomisation = r;
     }
     let progressive = (o.time_budget.is_some() || o.target_error.is_some()).then(|| {
         raystage_engine::ProgressiveOptions {

@@ -31,6 +31,7 @@ impl Engine {
             spp,
             modes,
         };
+        let set = crate::stages::camera::sample_set(&frame);
         let mut film = Film::new(w, h);
         let bands = h.div_ceil(TILE_HEIGHT) as u64;
         let done = std::sync::atomic::AtomicU64::new(0);
@@ -77,7 +78,7 @@ impl Engine {
                         let (x, y) = tile.pixel_xy(i);
                         ((y - y0) * w + x) as usize
                     };
-                    crate::error_estimate::accumulate_tile(&tile, &mut band_stats, at);
+                    crate::error_estimate::accumulate_tile(&tile, &set, &mut band_stats, at);
                     if film_from.is_some() {
                         debug_assert_eq!(src.len(), tile.pixel_count());
                         for (i, c) in src.iter().enumerate() {
@@ -120,6 +121,7 @@ impl Engine {
         let mut stats = shaded.then(|| crate::error_estimate::PixelStats {
             width: w,
             height: h,
+            paired: set.paired(),
             pixels: Vec::with_capacity(w as usize * h as usize),
         });
         let mut times = vec![Duration::ZERO; n];

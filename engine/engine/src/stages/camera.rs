@@ -63,6 +63,7 @@ pub fn sample_set(frame: &FrameContext<'_>) -> SampleSet {
             seed: frame.settings.seed,
             first: 0,
             count: frame.spp,
+            randomisation: frame.settings.randomisation,
         })
 }
 
