@@ -2,7 +2,7 @@
 //!
 //! - [`TriangleBvh`]: an 8-wide SAH BVH over an indexed f32 triangle mesh with a
 //!   watertight triangle test (robustness.md B.3) and a robust slab test (B.5).
-//! - [`Bvh`]: a binary SAH BVH over boxes, traversed with a closure (top level).
+//! - [`Bvh`]: a SAH BVH over boxes with 4-wide SSE nodes, traversed with a closure (top level).
 //! - [`rayfile`]: the `RAYS` / `HITS` files of `raybench.py`.
 //! - [`bench`](mod@bench)(mod@bench): the ray-casting benchmark driver and a minimal OBJ reader.
 //!
