@@ -163,12 +163,41 @@ impl SampleSet {
     #[inline]
     #[must_use]
     pub fn sampler(&self, pixel: u64, s: u32) -> Sampler {
-        let index = self.first.wrapping_add(s);
-        Sampler {
+        self.pixel(pixel).sampler(s)
+    }
+
+    /// The samplers of one pixel, with the pixel's share of the hashing done once.
+    #[inline]
+    #[must_use]
+    pub fn pixel(&self, pixel: u64) -> PixelSampler {
+        PixelSampler {
             set: *self,
             pixel,
+            key: SampleStream::pixel_key(self.seed, pixel),
+        }
+    }
+}
+
+/// The samplers of one pixel ([`SampleSet::pixel`]): `sampler(s)` equals
+/// `set.sampler(pixel, s)`.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelSampler {
+    set: SampleSet,
+    pixel: u64,
+    key: u64,
+}
+
+impl PixelSampler {
+    /// The sampler for local sample `s`, positioned at the camera's dimensions.
+    #[inline]
+    #[must_use]
+    pub fn sampler(&self, s: u32) -> Sampler {
+        let index = self.set.first.wrapping_add(s);
+        Sampler {
+            set: self.set,
+            pixel: self.pixel,
             local: s,
-            stream: SampleStream::new(self.seed, pixel, index),
+            stream: SampleStream::from_pixel_key(self.key, index),
             next_set: 0,
         }
     }

@@ -26,7 +26,22 @@ impl SampleStream {
     #[inline]
     #[must_use]
     pub fn new(seed: u64, pixel: u64, sample: u32) -> Self {
-        let key = mix64(seed ^ mix64(pixel.wrapping_add(0x9e37_79b9_7f4a_7c15)))
+        Self::from_pixel_key(Self::pixel_key(seed, pixel), sample)
+    }
+
+    /// The part of the key shared by every sample of `pixel`: hash it once per pixel and make
+    /// the streams with [`SampleStream::from_pixel_key`] (the same streams as `new`).
+    #[inline]
+    #[must_use]
+    pub fn pixel_key(seed: u64, pixel: u64) -> u64 {
+        mix64(seed ^ mix64(pixel.wrapping_add(0x9e37_79b9_7f4a_7c15)))
+    }
+
+    /// `new(seed, pixel, sample)` from `pixel_key(seed, pixel)`.
+    #[inline]
+    #[must_use]
+    pub fn from_pixel_key(pixel_key: u64, sample: u32) -> Self {
+        let key = pixel_key
             ^ mix64(
                 (sample as u64)
                     .wrapping_mul(0xd1b5_4a32_d192_ed03)
@@ -63,6 +78,17 @@ impl SampleStream {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pixel_keys_make_the_same_streams() {
+        for (seed, pixel, sample) in [(0, 0, 0), (7, 1234, 3), (u64::MAX, 99, u32::MAX)] {
+            let mut a = SampleStream::new(seed, pixel, sample);
+            let mut b = SampleStream::from_pixel_key(SampleStream::pixel_key(seed, pixel), sample);
+            for _ in 0..8 {
+                assert_eq!(a.next_f64().to_bits(), b.next_f64().to_bits());
+            }
+        }
+    }
 
     #[test]
     fn values_are_in_unit_interval_and_reproducible() {

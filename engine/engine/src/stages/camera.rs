@@ -88,9 +88,9 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
                 }
             }
             SampleMethod::Random => {
-                let pixel = tile.global_pixel(i);
+                let pixel = set.pixel(tile.global_pixel(i));
                 for s in 0..frame.spp {
-                    let [u, v] = set.sampler(pixel, s).next_2d();
+                    let [u, v] = pixel.sampler(s).next_2d();
                     tile.rays.push(basis.ray(x + u, y + v));
                 }
             }

@@ -167,13 +167,13 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let capture = tile.capture.is_some();
     let set = super::camera::sample_set(frame);
     for i in 0..tile.pixel_count() {
-        let pixel = tile.global_pixel(i);
+        let pixel_sampler = set.pixel(tile.global_pixel(i));
         let samples_before = counters.light_samples;
         let (mut deepest, mut direct) = (0u32, Rgb::ZERO);
         for s in 0..spp {
             let k = i * spp as usize + s as usize;
             let mut state = SampleState {
-                rng: LazySampler::Pending(set, pixel, s),
+                rng: LazySampler::Pending(pixel_sampler, s),
                 occlusion_calls: 0,
                 counters: &mut counters,
                 deepest: 0,
@@ -240,15 +240,15 @@ struct SampleState<'a> {
 /// The sample's numbers after the camera's, set up on first use: most samples of most scenes
 /// (no soft shadows, no random occlusion, sky) never draw one, and setting up costs hashes.
 enum LazySampler {
-    Pending(raystage_core::SampleSet, u64, u32),
+    Pending(raystage_core::sampler::PixelSampler, u32),
     Ready(Sampler),
 }
 
 impl LazySampler {
     #[inline]
     fn get(&mut self) -> &mut Sampler {
-        if let LazySampler::Pending(set, pixel, s) = *self {
-            *self = LazySampler::Ready(set.sampler(pixel, s).after_camera());
+        if let LazySampler::Pending(pixel, s) = *self {
+            *self = LazySampler::Ready(pixel.sampler(s).after_camera());
         }
         match self {
             LazySampler::Ready(r) => r,
