@@ -34,7 +34,7 @@ impl Validate for Sphere {
 impl Sphere {
     /// The two roots of the ray's quadratic, ascending, without cancellation, and the square
     /// of the distance from 0 below which a root may be the ray's own starting surface.
-    #[inline]
+    #[inline(always)]
     fn roots(&self, ray: &Ray) -> Option<(f64, f64, f64)> {
         let f = ray.origin - self.center;
         let d = ray.dir;
@@ -71,7 +71,7 @@ impl Sphere {
 }
 
 impl Shape for Sphere {
-    #[inline]
+    #[inline(always)]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
         let (t0, t1, t_err2) = self.roots(ray)?;
         let t = if t0 > 0.0 && t0 * t0 > t_err2 { t0 } else { t1 };
