@@ -212,8 +212,9 @@ impl PixelStats {
         }
         let k = se.len() as f64;
         let mean = se.iter().sum::<f64>() / k;
-        se.sort_by(f64::total_cmp);
-        let p95 = se[((se.len() - 1) as f64 * 0.95).round() as usize];
+        // The order statistic alone (linear time; a full sort was a visible serial cost).
+        let at = ((se.len() - 1) as f64 * 0.95).round() as usize;
+        let p95 = *se.select_nth_unstable_by(at, f64::total_cmp).1;
         Some(ErrorEstimate {
             rms: (scale * sq / k).sqrt(),
             mean,
