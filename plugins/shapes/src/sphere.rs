@@ -70,6 +70,47 @@ impl Sphere {
     }
 }
 
+impl Sphere {
+    /// Whether no ray of a shadow-ray bundle can hit: the segments `origin + t d`,
+    /// `0 < t < t_max <= 1` (to the light points), all lie in the capsule of radius `r_box`
+    /// (the half-diagonal of the directions' box) around `[origin, origin + c]` (`c` the box
+    /// centre), since `|t d - t c| <= r_box`. If the sphere is farther from that axis segment
+    /// than its radius plus `r_box`, with a margin of 1e-9 of the magnitudes involved (the
+    /// per-ray test's roundings are about 1e-16 of them), no ray hits it. Non-finite input
+    /// gives NaN or infinite distances, which never cull. One light's bundle from a point far
+    /// from a sphere is rejected by this alone.
+    #[inline]
+    fn bundle_misses(&self, origin: DVec3, dirs: &[DVec3], t_max: f64) -> bool {
+        let Some((first, rest)) = dirs.split_first() else {
+            return true;
+        };
+        if !(t_max <= 1.0) {
+            return false;
+        }
+        let (mut lo, mut hi) = (*first, *first);
+        for d in rest {
+            lo = lo.min(*d);
+            hi = hi.max(*d);
+        }
+        let c = (lo + hi) * 0.5;
+        let r_box = ((hi - lo) * 0.5).length();
+        let w = self.center - origin;
+        let cc = c.length_squared();
+        let s = if cc > 0.0 {
+            (w.dot(c) / cc).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let dist = (w - c * s).length();
+        let scale = origin.abs().max_element()
+            + self.center.abs().max_element()
+            + c.abs().max_element()
+            + self.radius
+            + r_box;
+        dist > self.radius + r_box + 1e-9 * scale
+    }
+}
+
 impl Shape for Sphere {
     #[inline(always)]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
@@ -91,6 +132,9 @@ impl Shape for Sphere {
     /// copy chosen at run time; the same IEEE operations either way, so the same answers).
     fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
         debug_assert_eq!(dirs.len(), done.len());
+        if self.bundle_misses(origin, dirs, t_max) {
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 is available (checked just above).
@@ -306,6 +350,55 @@ mod tests {
         }
     }
 
+    /// Light-sample bundles whose capsule passes the sphere at about its culling distance:
+    /// culled or not, the bundle answers equal the per-ray answers, and both outcomes occur.
+    #[test]
+    fn bundle_culling_near_the_threshold_matches_per_ray() {
+        let mut seed = 12345u64;
+        let mut u = move || {
+            seed = raystage_core::sampling::mix64(seed.wrapping_add(1));
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut culled, mut kept, mut hits) = (0, 0, 0);
+        for _ in 0..20000 {
+            let s = Sphere {
+                center: DVec3::new(u() * 10.0, u() * 10.0, u() * 10.0),
+                radius: 0.1 + u() * 3.0,
+            };
+            let origin = DVec3::new(u() * 40.0 - 20.0, u() * 40.0 - 20.0, -5.0);
+            // A light cube of half-size h whose axis segment passes the sphere at about
+            // radius + cube radius.
+            let h = u() * 1.0;
+            let side = unit_dir(u() * 3.0 + 0.05, u() * 6.28);
+            let miss = s.radius + h * 3f64.sqrt() + (u() - 0.5) * 0.5;
+            let through = s.center + side * miss;
+            let light = origin + (through - origin) * (1.2 + u());
+            let dirs: Vec<DVec3> = (0..16)
+                .map(|_| {
+                    light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * h
+                        - origin
+                })
+                .collect();
+            let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
+            if s.bundle_misses(origin, &dirs, t_max) {
+                culled += 1;
+            } else {
+                kept += 1;
+            }
+            let mut done = vec![false; dirs.len()];
+            s.occluded_bundle(origin, &dirs, t_max, &mut done);
+            for (d, got) in dirs.iter().zip(&done) {
+                let want = s.occluded(&Ray::new(origin, *d), t_max);
+                assert_eq!(*got, want);
+                hits += usize::from(want);
+            }
+        }
+        assert!(
+            culled > 1000 && kept > 1000 && hits > 1000,
+            "{culled} {kept} {hits}"
+        );
+    }
+
     proptest! {
         /// The bundle test gives exactly the per-ray answers, for origins outside, inside
         /// and on the sphere (a spawned shadow-ray origin), SIMD copy or not.
@@ -324,7 +417,20 @@ mod tests {
                 1 => s.center + n * r * 0.3,
                 _ => s.center + n * r,
             };
-            let dirs: Vec<DVec3> = dirs.iter().map(|&(x, y, z, l)| DVec3::new(x, y, z) * l * r).collect();
+            // Scattered directions, or a light-sample bundle: points of a small cube
+            // somewhere around the sphere (where culling decides).
+            let aim = s.center + unit_dir(phi / 2.0 + 0.3, theta * 2.0) * r * (1.5 + 3.0 * t_max) - origin;
+            let dirs: Vec<DVec3> = dirs
+                .iter()
+                .map(|&(x, y, z, l)| {
+                    if where_ == 0 && l > 2.0 {
+                        aim + DVec3::new(x, y, z) * r * 0.2
+                    } else {
+                        DVec3::new(x, y, z) * l * r
+                    }
+                })
+                .collect();
+            let t_max = if where_ == 0 && t_max > 5.0 { 1.0 - 1e-9 } else { t_max };
             let mut done = vec![false; dirs.len()];
             s.occluded_bundle(origin, &dirs, t_max, &mut done);
             let mut lanes = vec![false; dirs.len()];
