@@ -369,7 +369,7 @@ mod tests {
             // A light cube of half-size h whose axis segment passes the sphere at about
             // radius + cube radius.
             let h = u() * 1.0;
-            let side = unit_dir(u() * 3.0 + 0.05, u() * 6.28);
+            let side = unit_dir(u() * 3.0 + 0.05, u() * std::f64::consts::TAU);
             let miss = s.radius + h * 3f64.sqrt() + (u() - 0.5) * 0.5;
             let through = s.center + side * miss;
             let light = origin + (through - origin) * (1.2 + u());
