@@ -78,7 +78,10 @@ impl Shape for PlaneShape {
         let num = w.dot(self.n);
         // The origin's signed distance is known only to within this: closer means "on it".
         let num_err = gamma(4) * (self.point.abs() + ray.origin.abs()).dot(self.n.abs());
-        if !(num.abs() > num_err) {
+        // t = num / denom > 0 needs equal signs; num != 0 past the next test, and a zero or
+        // NaN denom gives an infinite or NaN t that fails below anyway. Rays leaving the plane
+        // (half of them) skip the division.
+        if !(num.abs() > num_err) || (num > 0.0) != (denom > 0.0) {
             return None;
         }
         let t = num / denom;
