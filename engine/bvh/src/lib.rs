@@ -14,6 +14,7 @@
 
 mod aabb;
 pub mod bench;
+mod buf;
 mod build;
 mod node;
 mod ray;

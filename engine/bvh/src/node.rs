@@ -5,6 +5,7 @@
 use glam::Vec3;
 
 use crate::aabb::Aabb;
+use crate::buf::Buf;
 use crate::build::{BinaryTree, BuildParams, build_binary};
 use crate::stats::BvhStats;
 use crate::triangle::{BLOCK, LAST_IN_LEAF, Tri4, triangle_is_valid};
@@ -72,8 +73,9 @@ pub enum BuildError {
 #[derive(Clone, Debug)]
 pub struct TriangleBvh {
     /// Root at 0; empty when no triangle is valid.
-    pub(crate) nodes: Vec<Node8>,
-    pub(crate) tris: Vec<Tri4>,
+    /// (Both arrays are huge-page backed when large, see [`Buf`].)
+    pub(crate) nodes: Buf<Node8>,
+    pub(crate) tris: Buf<Tri4>,
     /// Triangles stored (valid input triangles).
     pub(crate) tri_count: usize,
     pub(crate) bounds: Aabb,
@@ -138,8 +140,8 @@ impl TriangleBvh {
             },
         );
         let mut bvh = TriangleBvh {
-            nodes: Vec::with_capacity(tree.nodes.len() / 6 + 1),
-            tris: Vec::with_capacity(tree.order.len() / 2 + 1),
+            nodes: Buf::with_capacity(tree.nodes.len() / 6 + 1),
+            tris: Buf::with_capacity(tree.order.len() / 2 + 1),
             tri_count: tree.order.len(),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             skipped,

@@ -1,0 +1,266 @@
+//! A growable array of `Copy` records for the BVH's node and leaf arrays that
+//! asks Linux for transparent huge pages once it is large (random rays touch
+//! the whole structure; with 4 KiB pages most node fetches also miss the TLB).
+//!
+//! On x86-64 Linux, arrays of at least [`HUGE_MIN`] bytes are mapped
+//! directly (`mmap`), 2 MiB aligned, their size rounded up to whole 2 MiB
+//! pages, and marked `madvise(MADV_HUGEPAGE)` before they are first written,
+//! so the kernel backs them with huge pages when it has them (THP `enabled`
+//! set to `madvise` or `always`). Elsewhere (other systems, smaller arrays, THP off,
+//! no free huge page) they are ordinary allocations; the contents and the
+//! results never depend on it.
+
+use std::alloc::{Layout, alloc, dealloc, handle_alloc_error};
+use std::ptr::NonNull;
+
+/// One transparent huge page on x86-64 Linux.
+const HUGE_PAGE: usize = 2 << 20;
+
+/// Arrays from this size on get huge pages (at most half a page wasted: the
+/// last page is rounded up).
+const HUGE_MIN: usize = HUGE_PAGE / 2;
+
+/// The array. Only what the BVH needs: push, slice access, clone.
+pub(crate) struct Buf<T: Copy> {
+    ptr: NonNull<T>,
+    len: usize,
+    cap: usize,
+}
+
+// SAFETY: `Buf` owns its elements like a `Vec<T>`.
+unsafe impl<T: Copy + Send> Send for Buf<T> {}
+// SAFETY: shared access only reads, like `&[T]`.
+unsafe impl<T: Copy + Sync> Sync for Buf<T> {}
+
+impl<T: Copy> Buf<T> {
+    /// An empty array with room for `cap` elements.
+    pub(crate) fn with_capacity(cap: usize) -> Self {
+        let mut b = Buf {
+            ptr: NonNull::dangling(),
+            len: 0,
+            cap: 0,
+        };
+        b.grow_to(cap);
+        b
+    }
+
+    /// Bytes reserved for `cap` elements and whether they are huge-page backed.
+    fn bytes(cap: usize) -> (usize, bool) {
+        let bytes = cap
+            .checked_mul(size_of::<T>())
+            .expect("BVH array size overflows");
+        if HUGE_PAGES_AVAILABLE && bytes >= HUGE_MIN {
+            (bytes.div_ceil(HUGE_PAGE) * HUGE_PAGE, true)
+        } else {
+            (bytes, false)
+        }
+    }
+
+    fn grow_to(&mut self, want: usize) {
+        assert!(size_of::<T>() > 0, "zero-sized BVH records");
+        if want <= self.cap {
+            return;
+        }
+        let (bytes, huge) = Self::bytes(want.max(self.cap * 2).max(4));
+        let p = if huge {
+            map_huge(bytes)
+        } else {
+            let layout = Layout::from_size_align(bytes, align_of::<T>()).expect("BVH array layout");
+            // SAFETY: `layout` has a non-zero size (at least 4 elements).
+            let p = unsafe { alloc(layout) };
+            if p.is_null() {
+                handle_alloc_error(layout)
+            }
+            p
+        };
+        let p = NonNull::new(p.cast::<T>()).expect("non-null allocation");
+        // SAFETY: the old buffer holds `len` initialised elements and the new
+        // one has room for them; the two allocations do not overlap.
+        unsafe { std::ptr::copy_nonoverlapping(self.ptr.as_ptr(), p.as_ptr(), self.len) };
+        self.free();
+        self.ptr = p;
+        self.cap = bytes / size_of::<T>();
+    }
+
+    fn free(&mut self) {
+        if self.cap == 0 {
+            return;
+        }
+        // `bytes(cap)` reproduces the allocation: `cap` was derived from it.
+        let (bytes, huge) = Self::bytes(self.cap);
+        if huge {
+            unmap_huge(self.ptr.as_ptr().cast(), bytes);
+        } else {
+            let layout = Layout::from_size_align(bytes, align_of::<T>()).expect("BVH array layout");
+            // SAFETY: allocated in `grow_to` with this layout.
+            unsafe { dealloc(self.ptr.as_ptr().cast(), layout) };
+        }
+    }
+
+    /// Appends one element.
+    #[inline]
+    pub(crate) fn push(&mut self, x: T) {
+        if self.len == self.cap {
+            self.grow_to(self.len + 1);
+        }
+        // SAFETY: `len < cap` after the growth above.
+        unsafe { self.ptr.as_ptr().add(self.len).write(x) };
+        self.len += 1;
+    }
+}
+
+impl<T: Copy> std::ops::Deref for Buf<T> {
+    type Target = [T];
+    #[inline(always)]
+    fn deref(&self) -> &[T] {
+        // SAFETY: `ptr` is valid for `len` initialised elements (dangling and
+        // aligned when `len` is 0).
+        unsafe { std::slice::from_raw_parts(self.ptr.as_ptr(), self.len) }
+    }
+}
+
+impl<T: Copy> std::ops::DerefMut for Buf<T> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [T] {
+        // SAFETY: as in `deref`, and `&mut self` is unique.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.as_ptr(), self.len) }
+    }
+}
+
+impl<T: Copy> Drop for Buf<T> {
+    fn drop(&mut self) {
+        self.free();
+    }
+}
+
+impl<T: Copy> Clone for Buf<T> {
+    fn clone(&self) -> Self {
+        let mut b = Buf::with_capacity(self.len);
+        // SAFETY: `b` has room for `len` elements; the buffers are distinct.
+        unsafe { std::ptr::copy_nonoverlapping(self.ptr.as_ptr(), b.ptr.as_ptr(), self.len) };
+        b.len = self.len;
+        b
+    }
+}
+
+impl<T: Copy + std::fmt::Debug> std::fmt::Debug for Buf<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+/// Huge-page backed arrays exist on x86-64 Linux only (raw system calls, so the
+/// crate needs no `libc`); elsewhere every array is an ordinary allocation.
+const HUGE_PAGES_AVAILABLE: bool = cfg!(all(target_os = "linux", target_arch = "x86_64"));
+
+/// A raw Linux x86-64 system call with up to six arguments.
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+unsafe fn syscall6(n: usize, a: [usize; 6]) -> isize {
+    let ret: isize;
+    // SAFETY: the caller passes a system call and arguments that are valid for
+    // this process; `syscall` clobbers rcx and r11 and touches no stack.
+    unsafe {
+        std::arch::asm!(
+            "syscall",
+            inlateout("rax") n as isize => ret,
+            in("rdi") a[0],
+            in("rsi") a[1],
+            in("rdx") a[2],
+            in("r10") a[3],
+            in("r8") a[4],
+            in("r9") a[5],
+            lateout("rcx") _,
+            lateout("r11") _,
+            options(nostack),
+        );
+    }
+    ret
+}
+
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+const SYS_MMAP: usize = 9;
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+const SYS_MUNMAP: usize = 11;
+
+/// `bytes` (a multiple of [`HUGE_PAGE`]) of fresh, zeroed, 2 MiB aligned
+/// anonymous memory, marked `MADV_HUGEPAGE` before anything touches it.
+/// The mapping is made one page larger and trimmed to the aligned part.
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+fn map_huge(bytes: usize) -> *mut u8 {
+    const PROT_READ_WRITE: usize = 0x1 | 0x2;
+    const MAP_PRIVATE_ANONYMOUS: usize = 0x02 | 0x20;
+    const MADV_HUGEPAGE: usize = 14;
+    let total = bytes + HUGE_PAGE;
+    // SAFETY: an anonymous private mapping at an address the kernel picks
+    // aliases no existing memory.
+    let base = unsafe {
+        syscall6(
+            SYS_MMAP,
+            [0, total, PROT_READ_WRITE, MAP_PRIVATE_ANONYMOUS, usize::MAX, 0],
+        )
+    };
+    if base < 0 {
+        handle_alloc_error(Layout::from_size_align(bytes, HUGE_PAGE).expect("layout"));
+    }
+    let base = base as usize;
+    let start = base.next_multiple_of(HUGE_PAGE);
+    // SAFETY: both ranges lie inside the mapping just made and nothing else
+    // refers to them; madvise changes only the paging policy of our range.
+    // Failures of either are harmless (a little unused address space; no
+    // huge pages), so the results are ignored.
+    unsafe {
+        if start > base {
+            syscall6(SYS_MUNMAP, [base, start - base, 0, 0, 0, 0]);
+        }
+        let end = start + bytes;
+        if base + total > end {
+            syscall6(SYS_MUNMAP, [end, base + total - end, 0, 0, 0, 0]);
+        }
+        syscall6(SYS_MADVISE, [start, bytes, MADV_HUGEPAGE, 0, 0, 0]);
+    }
+    start as *mut u8
+}
+
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+const SYS_MADVISE: usize = 28;
+
+/// Releases a [`map_huge`] mapping.
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+fn unmap_huge(p: *mut u8, bytes: usize) {
+    // SAFETY: `p..p + bytes` is a mapping made by `map_huge` that the caller
+    // owns and no longer uses.
+    unsafe { syscall6(SYS_MUNMAP, [p as usize, bytes, 0, 0, 0, 0]) };
+}
+
+#[cfg(not(all(target_os = "linux", target_arch = "x86_64")))]
+fn map_huge(_bytes: usize) -> *mut u8 {
+    unreachable!("HUGE_PAGES_AVAILABLE is false")
+}
+
+#[cfg(not(all(target_os = "linux", target_arch = "x86_64")))]
+fn unmap_huge(_p: *mut u8, _bytes: usize) {
+    unreachable!("HUGE_PAGES_AVAILABLE is false")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn push_grow_clone() {
+        let mut b = Buf::<u64>::with_capacity(3);
+        for i in 0..300_000u64 {
+            b.push(i * 7);
+        }
+        assert_eq!(b.len(), 300_000);
+        assert!(b.iter().enumerate().all(|(i, &x)| x == i as u64 * 7));
+        let c = b.clone();
+        assert_eq!(&c[..], &b[..]);
+        b[5] = 1;
+        assert_eq!(b[5], 1);
+        assert_eq!(c[5], 35);
+        let e = Buf::<u32>::with_capacity(0);
+        assert!(e.is_empty());
+        let _ = e.clone();
+    }
+}
