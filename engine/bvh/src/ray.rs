@@ -68,6 +68,10 @@ pub(crate) struct PreparedRay {
     pub near: [u8; 3],
     /// Index of the far plane per axis.
     pub far: [u8; 3],
+    /// True when every component of `inv` is finite (no zero direction
+    /// component): then no slab distance can be NaN, and the slab test may
+    /// combine its three axes in any order (see `node_test_avx2`).
+    pub inv_finite: bool,
     /// Shear constants of the watertight test (dominant axis `kz`).
     pub sx: f32,
     pub sy: f32,
@@ -106,6 +110,7 @@ impl PreparedRay {
             inv_far,
             near,
             far,
+            inv_finite: inv.is_finite(),
             sx: -d[kx] / dz,
             sy: -d[ky] / dz,
             sz: 1.0 / dz,

@@ -140,6 +140,11 @@ impl TriangleBvh {
         loop {
             if cur & LEAF_BIT == 0 {
                 let node = &self.nodes[cur as usize];
+                // The child references are in the node's last cache line, read
+                // only after the box test: start loading it now, alongside the
+                // planes (a node reached without a prefetch would otherwise
+                // wait for that line after the test).
+                prefetch_line(node.child.as_ptr().cast());
                 if COUNT {
                     counters.nodes_visited += 1;
                 }
@@ -204,7 +209,7 @@ impl TriangleBvh {
                     if COUNT {
                         counters.triangles_tested += BLOCK as u64;
                     }
-                    if let Some((k, t, b1, b2)) = intersect4::<KZ, true>(r, blk, closest) {
+                    if let Some((k, t, b1, b2)) = intersect4::<KZ, true, AVX>(r, blk, closest) {
                         closest = t;
                         best = Some(TriHit {
                             t,
@@ -315,14 +320,35 @@ fn node_test_avx2(node: &Node8, r: &PreparedRay, closest: f32) -> (u32, [f32; WI
     let x1 = _mm256_mul_ps(_mm256_sub_ps(bx1, ox), _mm256_set1_ps(r.inv_far.x));
     let y1 = _mm256_mul_ps(_mm256_sub_ps(by1, oy), _mm256_set1_ps(r.inv_far.y));
     let z1 = _mm256_mul_ps(_mm256_sub_ps(bz1, oz), _mm256_set1_ps(r.inv_far.z));
-    let t0 = _mm256_max_ps(
-        z0,
-        _mm256_max_ps(y0, _mm256_max_ps(x0, _mm256_setzero_ps())),
-    );
-    let t1 = _mm256_min_ps(
-        z1,
-        _mm256_min_ps(y1, _mm256_min_ps(x1, _mm256_set1_ps(closest))),
-    );
+    let (t0, t1) = if r.inv_finite {
+        // No distance is NaN (finite plane minus finite origin, times a finite
+        // reciprocal), so max and min are associative and the tree below (two
+        // dependent steps instead of three) gives the same values as the chain.
+        // Signed zeros: `maxps(a, b)` returns `b` on a tie, and the last step
+        // takes `b = max(z0, +0)`, so `t0` is never −0, as in the chain; `t1`
+        // is compared only, never stored.
+        (
+            _mm256_max_ps(
+                _mm256_max_ps(x0, y0),
+                _mm256_max_ps(z0, _mm256_setzero_ps()),
+            ),
+            _mm256_min_ps(
+                _mm256_min_ps(x1, y1),
+                _mm256_min_ps(z1, _mm256_set1_ps(closest)),
+            ),
+        )
+    } else {
+        (
+            _mm256_max_ps(
+                z0,
+                _mm256_max_ps(y0, _mm256_max_ps(x0, _mm256_setzero_ps())),
+            ),
+            _mm256_min_ps(
+                z1,
+                _mm256_min_ps(y1, _mm256_min_ps(x1, _mm256_set1_ps(closest))),
+            ),
+        )
+    };
     let m = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
     let mut tn = [0.0f32; WIDTH];
     // SAFETY: `tn` holds 8 f32; the store is unaligned-tolerant.
@@ -354,6 +380,16 @@ impl TriangleBvh {
                 _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(192));
             }
         }
+    }
+}
+
+/// A hint to load the cache line at `p` (never faults).
+#[inline(always)]
+fn prefetch_line(p: *const i8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is a hint that never faults, even for a bad address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p);
     }
 }
 

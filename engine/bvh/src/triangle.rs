@@ -61,16 +61,18 @@ impl Tri4 {
 /// `t_max`: the lane with the smallest `t` (the lowest such lane on a tie) as
 /// `(lane, t, b1, b2)`. Per lane, the result is bit-identical to
 /// [`intersect_wt`]. `SIMD` selects the SSE2 form on x86-64 (false: one
-/// lane at a time, kept for tests and other targets).
+/// lane at a time, kept for tests and other targets); `AVX` (only in code
+/// compiled with AVX enabled, i.e. inlined into the AVX2 traversal) computes
+/// the f64 edge functions four lanes at a time.
 #[inline(always)]
-pub(crate) fn intersect4<const KZ: usize, const SIMD: bool>(
+pub(crate) fn intersect4<const KZ: usize, const SIMD: bool, const AVX: bool>(
     r: &PreparedRay,
     blk: &Tri4,
     t_max: f32,
 ) -> Option<(usize, f32, f32, f32)> {
     #[cfg(target_arch = "x86_64")]
     if SIMD {
-        return intersect4_sse::<KZ>(r, blk, t_max);
+        return intersect4_sse::<KZ, AVX>(r, blk, t_max);
     }
     let mut best: Option<(usize, f32, f32, f32)> = None;
     for k in 0..BLOCK {
@@ -91,7 +93,7 @@ pub(crate) fn intersect4<const KZ: usize, const SIMD: bool>(
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::similar_names, reason = "the names follow intersect_wt")]
-fn intersect4_sse<const KZ: usize>(
+fn intersect4_sse<const KZ: usize, const AVX: bool>(
     r: &PreparedRay,
     blk: &Tri4,
     t_max: f32,
@@ -135,9 +137,17 @@ fn intersect4_sse<const KZ: usize>(
             let h = f(hi(p), hi(q), hi(u), hi(v));
             _mm_movelh_ps(l, h)
         };
-        let e0 = edge(bx, cy, by, cx);
-        let e1 = edge(cx, ay, cy, ax);
-        let e2 = edge(ax, by, ay, bx);
+        let (e0, e1, e2) = if AVX {
+            // SAFETY: `AVX` is true only where the caller runs with AVX (the
+            // AVX2 traversal copy, chosen after run-time detection).
+            edges_avx(ax, ay, bx, by, cx, cy)
+        } else {
+            (
+                edge(bx, cy, by, cx),
+                edge(cx, ay, cy, ax),
+                edge(ax, by, ay, bx),
+            )
+        };
         let zero = _mm_setzero_ps();
         let all_pos = _mm_and_ps(
             _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
@@ -227,6 +237,34 @@ fn intersect4_sse<const KZ: usize>(
         _mm_storeu_ps(idv.as_mut_ptr(), inv_det);
         Some((k, tv[k], e1v[k] * idv[k], e2v[k] * idv[k]))
     }
+}
+
+/// The three edge functions of [`intersect4_sse`] with the f64 steps four
+/// lanes wide: the same exact products and single-rounded differences, then
+/// the same f64 -> f32 conversion, so bit-identical to the SSE2 form.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+fn edges_avx(
+    ax: std::arch::x86_64::__m128,
+    ay: std::arch::x86_64::__m128,
+    bx: std::arch::x86_64::__m128,
+    by: std::arch::x86_64::__m128,
+    cx: std::arch::x86_64::__m128,
+    cy: std::arch::x86_64::__m128,
+) -> (
+    std::arch::x86_64::__m128,
+    std::arch::x86_64::__m128,
+    std::arch::x86_64::__m128,
+) {
+    use std::arch::x86_64::{_mm256_cvtpd_ps, _mm256_cvtps_pd, _mm256_mul_pd, _mm256_sub_pd};
+    let (ax, ay) = (_mm256_cvtps_pd(ax), _mm256_cvtps_pd(ay));
+    let (bx, by) = (_mm256_cvtps_pd(bx), _mm256_cvtps_pd(by));
+    let (cx, cy) = (_mm256_cvtps_pd(cx), _mm256_cvtps_pd(cy));
+    let e0 = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_mul_pd(bx, cy), _mm256_mul_pd(by, cx)));
+    let e1 = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_mul_pd(cx, ay), _mm256_mul_pd(cy, ax)));
+    let e2 = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_mul_pd(ax, by), _mm256_mul_pd(ay, bx)));
+    (e0, e1, e2)
 }
 
 /// The watertight test for a ray whose dominant axis is `KZ`. Returns
@@ -382,25 +420,42 @@ mod tests {
             let t_max = if it % 3 == 0 { 1.0 } else { f32::INFINITY };
             let (a, b) = match r.kz {
                 0 => (
-                    intersect4::<0, true>(&r, &blk, t_max),
-                    intersect4::<0, false>(&r, &blk, t_max),
+                    intersect4::<0, true, false>(&r, &blk, t_max),
+                    intersect4::<0, false, false>(&r, &blk, t_max),
                 ),
                 1 => (
-                    intersect4::<1, true>(&r, &blk, t_max),
-                    intersect4::<1, false>(&r, &blk, t_max),
+                    intersect4::<1, true, false>(&r, &blk, t_max),
+                    intersect4::<1, false, false>(&r, &blk, t_max),
                 ),
                 _ => (
-                    intersect4::<2, true>(&r, &blk, t_max),
-                    intersect4::<2, false>(&r, &blk, t_max),
+                    intersect4::<2, true, false>(&r, &blk, t_max),
+                    intersect4::<2, false, false>(&r, &blk, t_max),
                 ),
             };
             let bits = |h: Option<(usize, f32, f32, f32)>| {
                 h.map(|(k, t, b1, b2)| (k, t.to_bits(), b1.to_bits(), b2.to_bits()))
             };
             assert_eq!(bits(a), bits(b), "iteration {it}");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 was detected just above.
+                let c = unsafe { block_test_avx2(&r, &blk, t_max) };
+                assert_eq!(bits(c), bits(b), "iteration {it} (AVX)");
+            }
             assert!(a.is_none_or(|h| h.0 < lanes), "padding lane hit");
             hits += usize::from(a.is_some());
         }
         assert!(hits > 10_000, "{hits}");
+    }
+
+    /// The block test as compiled into the AVX2 traversal.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn block_test_avx2(r: &PreparedRay, blk: &Tri4, t_max: f32) -> Option<(usize, f32, f32, f32)> {
+        match r.kz {
+            0 => intersect4::<0, true, true>(r, blk, t_max),
+            1 => intersect4::<1, true, true>(r, blk, t_max),
+            _ => intersect4::<2, true, true>(r, blk, t_max),
+        }
     }
 }
