@@ -196,7 +196,14 @@ fn map_huge(bytes: usize) -> *mut u8 {
     let base = unsafe {
         syscall6(
             SYS_MMAP,
-            [0, total, PROT_READ_WRITE, MAP_PRIVATE_ANONYMOUS, usize::MAX, 0],
+            [
+                0,
+                total,
+                PROT_READ_WRITE,
+                MAP_PRIVATE_ANONYMOUS,
+                usize::MAX,
+                0,
+            ],
         )
     };
     if base < 0 {

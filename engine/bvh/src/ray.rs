@@ -77,6 +77,10 @@ pub(crate) struct PreparedRay {
     pub sy: f32,
     pub sz: f32,
     pub kz: u8,
+    /// `[kx, ky, kz]`: the axes that the watertight test maps to x, y and z.
+    pub perm: [u8; 3],
+    /// The origin in that order, `[org[kx], org[ky], org[kz]]`.
+    pub org_perm: [f32; 3],
 }
 
 impl PreparedRay {
@@ -115,6 +119,8 @@ impl PreparedRay {
             sy: -d[ky] / dz,
             sz: 1.0 / dz,
             kz: kz as u8,
+            perm: [kx as u8, ky as u8, kz as u8],
+            org_perm: [ray.origin[kx], ray.origin[ky], ray.origin[kz]],
         }
     }
 }

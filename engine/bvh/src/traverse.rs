@@ -1,14 +1,18 @@
 //! Closest-hit and any-hit traversal of [`TriangleBvh`].
 //!
-//! One generic routine, monomorphised over the ray's dominant axis (so the
-//! triangle test's permutation is compile-time), closest vs any hit, and
-//! whether to count work (the counting copy costs the normal path nothing).
+//! One generic routine, monomorphised over closest vs any hit, whether to
+//! count work (the counting copy costs the normal path nothing) and AVX2 or
+//! not. On x86-64 the block test takes the ray's axis permutation at run time
+//! (a register offset in its loads); elsewhere the routine is also
+//! monomorphised over the ray's dominant axis for the lane-by-lane test.
 
 use std::mem::MaybeUninit;
 
 use crate::build::MAX_DEPTH;
 use crate::node::{LEAF_BIT, Node8, TriangleBvh, WIDTH};
 use crate::ray::{PreparedRay, Ray};
+#[cfg(target_arch = "x86_64")]
+use crate::triangle::RAY_AXES;
 use crate::triangle::{BLOCK, intersect4};
 
 /// A closest hit.
@@ -92,6 +96,11 @@ impl TriangleBvh {
             return unsafe { self.dispatch_avx2::<ANY, COUNT>(ray, t_max, c) };
         }
         let r = PreparedRay::new(ray);
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.traverse::<RAY_AXES, ANY, COUNT, false>(&r, t_max, c)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
         match r.kz {
             0 => self.traverse::<0, ANY, COUNT, false>(&r, t_max, c),
             1 => self.traverse::<1, ANY, COUNT, false>(&r, t_max, c),
@@ -114,11 +123,7 @@ impl TriangleBvh {
     ) -> Option<TriHit> {
         // Prepared here, so the per-ray setup is VEX code in registers.
         let r = &PreparedRay::new(ray);
-        match r.kz {
-            0 => self.traverse::<0, ANY, COUNT, true>(r, t_max, c),
-            1 => self.traverse::<1, ANY, COUNT, true>(r, t_max, c),
-            _ => self.traverse::<2, ANY, COUNT, true>(r, t_max, c),
-        }
+        self.traverse::<RAY_AXES, ANY, COUNT, true>(r, t_max, c)
     }
 
     #[inline(always)]

@@ -14,6 +14,12 @@ use crate::ray::{PreparedRay, Ray, gamma};
 /// Marks the last block of a leaf in lane 0 of [`Tri4::prim`].
 pub(crate) const LAST_IN_LEAF: u32 = 1 << 31;
 
+/// `KZ` of [`intersect4`] for the SIMD form, which takes the dominant axis
+/// from the ray (one traversal copy for all three axes: no per-ray jump to
+/// one of three copies, which random rays mispredict).
+#[cfg(target_arch = "x86_64")]
+pub(crate) const RAY_AXES: usize = 3;
+
 /// Lanes of a [`Tri4`] block.
 pub(crate) const BLOCK: usize = 4;
 
@@ -61,9 +67,11 @@ impl Tri4 {
 /// `t_max`: the lane with the smallest `t` (the lowest such lane on a tie) as
 /// `(lane, t, b1, b2)`. Per lane, the result is bit-identical to
 /// [`intersect_wt`]. `SIMD` selects the SSE2 form on x86-64 (false: one
-/// lane at a time, kept for tests and other targets); `AVX` (only in code
-/// compiled with AVX enabled, i.e. inlined into the AVX2 traversal) computes
-/// the f64 edge functions four lanes at a time.
+/// lane at a time, kept for tests and other targets); the SSE2 form reads the
+/// axis permutation from the ray at run time, so `KZ` must equal `r.kz` only
+/// for the lane-at-a-time form (the traversal passes [`RAY_AXES`] on x86-64).
+/// `AVX` (only in code compiled with AVX enabled, i.e. inlined into the AVX2
+/// traversal) computes the f64 edge functions four lanes at a time.
 #[inline(always)]
 pub(crate) fn intersect4<const KZ: usize, const SIMD: bool, const AVX: bool>(
     r: &PreparedRay,
@@ -72,8 +80,9 @@ pub(crate) fn intersect4<const KZ: usize, const SIMD: bool, const AVX: bool>(
 ) -> Option<(usize, f32, f32, f32)> {
     #[cfg(target_arch = "x86_64")]
     if SIMD {
-        return intersect4_sse::<KZ, AVX>(r, blk, t_max);
+        return intersect4_sse::<AVX>(r, blk, t_max);
     }
+    debug_assert_eq!(KZ, usize::from(r.kz), "lane test needs the ray's axis");
     let mut best: Option<(usize, f32, f32, f32)> = None;
     for k in 0..BLOCK {
         if let Some((t, b1, b2)) = intersect_wt::<KZ>(r, &blk.lane(k), t_max)
@@ -93,7 +102,7 @@ pub(crate) fn intersect4<const KZ: usize, const SIMD: bool, const AVX: bool>(
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::similar_names, reason = "the names follow intersect_wt")]
-fn intersect4_sse<const KZ: usize, const AVX: bool>(
+fn intersect4_sse<const AVX: bool>(
     r: &PreparedRay,
     blk: &Tri4,
     t_max: f32,
@@ -109,17 +118,17 @@ fn intersect4_sse<const KZ: usize, const AVX: bool>(
     // below is available; the loads and stores are in bounds and aligned as
     // noted at each.
     unsafe {
-        let kx = (KZ + 1) % 3;
-        let ky = (kx + 1) % 3;
-        // Every row of `blk.p` is 4 f32 at a 16-byte aligned offset of a 32-byte
-        // aligned block, as `_mm_load_ps` requires.
-        let ld = |v: usize, a: usize| -> __m128 { _mm_load_ps(blk.p[v][a].as_ptr()) };
-        let o = [r.org.x, r.org.y, r.org.z];
-        let (ox, oy, oz) = (_mm_set1_ps(o[kx]), _mm_set1_ps(o[ky]), _mm_set1_ps(o[KZ]));
+        let [kx, ky, kz] = r.perm.map(usize::from);
+        // Row `(v, a)` of `blk.p` is 4 f32 at a 16-byte aligned offset of a
+        // 32-byte aligned block, as `_mm_load_ps` requires; `v < 3` here and
+        // the axes in `perm` are < 3 (`PreparedRay::new`), so it is in bounds.
+        let rows = blk.p.as_ptr().cast::<f32>();
+        let ld = |v: usize, a: usize| -> __m128 { _mm_load_ps(rows.add((3 * v + a) * BLOCK)) };
+        let [ox, oy, oz] = r.org_perm.map(|c| _mm_set1_ps(c));
         let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
-        let az = _mm_sub_ps(ld(0, KZ), oz);
-        let bz = _mm_sub_ps(ld(1, KZ), oz);
-        let cz = _mm_sub_ps(ld(2, KZ), oz);
+        let az = _mm_sub_ps(ld(0, kz), oz);
+        let bz = _mm_sub_ps(ld(1, kz), oz);
+        let cz = _mm_sub_ps(ld(2, kz), oz);
         let ax = _mm_add_ps(_mm_sub_ps(ld(0, kx), ox), _mm_mul_ps(sx, az));
         let ay = _mm_add_ps(_mm_sub_ps(ld(0, ky), oy), _mm_mul_ps(sy, az));
         let bx = _mm_add_ps(_mm_sub_ps(ld(1, kx), ox), _mm_mul_ps(sx, bz));
