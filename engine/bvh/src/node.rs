@@ -81,8 +81,8 @@ pub struct TriangleBvh {
     pub(crate) bounds: Aabb,
     /// Input triangles dropped by the validity filter.
     pub(crate) skipped: usize,
-    /// Traverse with the AVX2 copy of the kernels (detected at build time).
-    pub(crate) avx2: bool,
+    /// Which compiled copy of the traversal to run (detected at build time).
+    pub(crate) isa: Isa,
 }
 
 /// SAH cost of a node visit relative to one 4-triangle block test.
@@ -145,7 +145,7 @@ impl TriangleBvh {
             tri_count: tree.order.len(),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             skipped,
-            avx2: detect_avx2(),
+            isa: Isa::detect(),
         };
         if !tree.nodes.is_empty() {
             let src = |i: u32| -> [[f32; 3]; 3] {
@@ -251,14 +251,38 @@ impl TriangleBvh {
     }
 }
 
-fn detect_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::env::var_os("RAYSTAGE_BVH_NO_AVX2").is_none()
-            && std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+/// The traversal copies, by instruction set. All give bit-identical results.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// SSE2 (the x86-64 baseline) or plain scalar code on other targets.
+    Baseline,
+    /// AVX2 box test (`RAYSTAGE_BVH_NO_AVX2=1` turns it off).
+    Avx2,
+    /// The AVX2 code compiled with AVX-512 (F, VL, BW, DQ) enabled: the same
+    /// operations with 32 vector registers, so fewer spills
+    /// (`RAYSTAGE_BVH_NO_AVX512=1` turns it off).
+    Avx512,
+}
+
+impl Isa {
+    fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            let off = |v: &str| std::env::var_os(v).is_some();
+            if off("RAYSTAGE_BVH_NO_AVX2") || !has!("avx2") {
+                return Isa::Baseline;
+            }
+            if off("RAYSTAGE_BVH_NO_AVX512")
+                || !(has!("avx512f") && has!("avx512vl") && has!("avx512bw") && has!("avx512dq"))
+            {
+                return Isa::Avx2;
+            }
+            Isa::Avx512
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            Isa::Baseline
+        }
     }
 }

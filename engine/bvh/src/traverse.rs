@@ -9,6 +9,8 @@
 use std::mem::MaybeUninit;
 
 use crate::build::MAX_DEPTH;
+#[cfg(target_arch = "x86_64")]
+use crate::node::Isa;
 use crate::node::{LEAF_BIT, Node8, TriangleBvh, WIDTH};
 use crate::ray::{PreparedRay, Ray};
 #[cfg(target_arch = "x86_64")]
@@ -91,9 +93,13 @@ impl TriangleBvh {
             return None;
         }
         #[cfg(target_arch = "x86_64")]
-        if self.avx2 {
-            // SAFETY: `avx2` is set only when the CPU reports AVX2 (see `build`).
-            return unsafe { self.dispatch_avx2::<ANY, COUNT>(ray, t_max, c) };
+        match self.isa {
+            // SAFETY: `isa` is `Avx2` or `Avx512` only when the CPU reports
+            // those features (`Isa::detect`).
+            Isa::Avx2 => return unsafe { self.dispatch_avx2::<ANY, COUNT>(ray, t_max, c) },
+            // SAFETY: as above.
+            Isa::Avx512 => return unsafe { self.dispatch_avx512::<ANY, COUNT>(ray, t_max, c) },
+            Isa::Baseline => {}
         }
         let r = PreparedRay::new(ray);
         #[cfg(target_arch = "x86_64")]
@@ -122,6 +128,22 @@ impl TriangleBvh {
         c: &mut TraversalCounters,
     ) -> Option<TriHit> {
         // Prepared here, so the per-ray setup is VEX code in registers.
+        let r = &PreparedRay::new(ray);
+        self.traverse::<RAY_AXES, ANY, COUNT, true>(r, t_max, c)
+    }
+
+    /// [`TriangleBvh::dispatch_avx2`] compiled with AVX-512 enabled: the same
+    /// source and the same operations, bit-identical results, but 32 vector
+    /// registers (the AVX2 copy spills the per-ray constants to the stack),
+    /// 2-3% less CPU time (BENCH_NOTES.md).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
+    fn dispatch_avx512<const ANY: bool, const COUNT: bool>(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        c: &mut TraversalCounters,
+    ) -> Option<TriHit> {
         let r = &PreparedRay::new(ray);
         self.traverse::<RAY_AXES, ANY, COUNT, true>(r, t_max, c)
     }
@@ -264,8 +286,8 @@ fn entry(t: f32, child: u32) -> u64 {
 fn node_test<const AVX: bool>(node: &Node8, r: &PreparedRay, closest: f32) -> (u32, [f32; WIDTH]) {
     #[cfg(target_arch = "x86_64")]
     if AVX {
-        // SAFETY: `AVX` is true only in copies reached through `dispatch_avx2`,
-        // which runs only when the CPU reports AVX2.
+        // SAFETY: `AVX` is true only in copies reached through `dispatch_avx2`
+        // or `dispatch_avx512`, which run only when the CPU reports AVX2.
         return unsafe { node_test_avx2(node, r, closest) };
     }
     let (nx, ny, nz) = (r.near[0] as usize, r.near[1] as usize, r.near[2] as usize);

@@ -451,10 +451,31 @@ mod tests {
                 let c = unsafe { block_test_avx2(&r, &blk, t_max) };
                 assert_eq!(bits(c), bits(b), "iteration {it} (AVX)");
             }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+                && std::arch::is_x86_feature_detected!("avx512bw")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+            {
+                // SAFETY: AVX-512 F/VL/BW/DQ (which imply AVX2) were detected just above.
+                let c = unsafe { block_test_avx512(&r, &blk, t_max) };
+                assert_eq!(bits(c), bits(b), "iteration {it} (AVX-512)");
+            }
             assert!(a.is_none_or(|h| h.0 < lanes), "padding lane hit");
             hits += usize::from(a.is_some());
         }
         assert!(hits > 10_000, "{hits}");
+    }
+
+    /// The block test as compiled into the AVX-512 traversal.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
+    fn block_test_avx512(
+        r: &PreparedRay,
+        blk: &Tri4,
+        t_max: f32,
+    ) -> Option<(usize, f32, f32, f32)> {
+        intersect4::<RAY_AXES, true, true>(r, blk, t_max)
     }
 
     /// The block test as compiled into the AVX2 traversal.
