@@ -84,8 +84,10 @@ pub(crate) struct PreparedRay {
 }
 
 impl PreparedRay {
-    /// Precomputes; the caller has checked [`Ray::is_valid`].
-    #[inline]
+    /// Precomputes; the caller has checked [`Ray::is_valid`]. Always inlined,
+    /// so that each traversal copy compiles it with its own instruction set
+    /// (the AVX-512 copy called a baseline-compiled copy otherwise).
+    #[inline(always)]
     pub fn new(ray: &Ray) -> Self {
         let d = ray.dir;
         let inv = d.recip();
