@@ -166,7 +166,9 @@ impl TriangleBvh {
         let mut cur: u32 = 0;
         loop {
             if cur & LEAF_BIT == 0 {
-                let node = &self.nodes[cur as usize];
+                debug_assert!((cur as usize) < self.nodes.len());
+                // SAFETY: child references are built valid (`TriangleBvh::build`).
+                let node = unsafe { self.nodes.get_unchecked(cur as usize) };
                 // The child references are in the node's last cache line, read
                 // only after the box test: start loading it now, alongside the
                 // planes (a node reached without a prefetch would otherwise
@@ -192,7 +194,9 @@ impl TriangleBvh {
                         // Two hits: push the far one, descend into the near one.
                         let (near, far) = (e0.min(e1), e0.max(e1));
                         self.prefetch(far as u32);
-                        stack[sp].write(far);
+                        debug_assert!(sp < STACK_SIZE);
+                        // SAFETY: the stack never holds more than STACK_SIZE entries.
+                        unsafe { stack.get_unchecked_mut(sp).write(far) };
                         sp += 1;
                         cur = near as u32;
                         continue;
@@ -232,7 +236,9 @@ impl TriangleBvh {
             } else {
                 let mut i = (cur & !LEAF_BIT) as usize;
                 loop {
-                    let blk = &self.tris[i];
+                    debug_assert!(i < self.tris.len());
+                    // SAFETY: leaf references are built valid (`TriangleBvh::build`).
+                    let blk = unsafe { self.tris.get_unchecked(i) };
                     if COUNT {
                         counters.triangles_tested += BLOCK as u64;
                     }
