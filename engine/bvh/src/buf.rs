@@ -1,24 +1,23 @@
 //! A growable array of `Copy` records for the BVH's node and leaf arrays that
 //! asks Linux for transparent huge pages once it is large (random rays touch
-//! the whole structure; with 4 KiB pages most node fetches also miss the TLB).
+//! the whole structure, so with 4 KiB pages they also walk the TLB;
+//! BENCH_NOTES.md has the figures).
 //!
-//! On x86-64 Linux, arrays of at least [`HUGE_MIN`] bytes are mapped
+//! On x86-64 Linux, arrays of at least one huge page (2 MiB) are mapped
 //! directly (`mmap`), 2 MiB aligned, their size rounded up to whole 2 MiB
-//! pages, and marked `madvise(MADV_HUGEPAGE)` before they are first written,
-//! so the kernel backs them with huge pages when it has them (THP `enabled`
-//! set to `madvise` or `always`). Elsewhere (other systems, smaller arrays, THP off,
-//! no free huge page) they are ordinary allocations; the contents and the
-//! results never depend on it.
+//! pages; the pages that the requested capacity fills whole are marked
+//! `madvise(MADV_HUGEPAGE)` before they are first written, so the kernel backs
+//! them with huge pages when it has them (THP `enabled` set to `madvise` or
+//! `always`; otherwise it uses 4 KiB pages). The partly filled last page keeps
+//! 4 KiB pages, so no more memory is touched than is used. Smaller arrays and
+//! other systems get ordinary allocations. The contents and the results never
+//! depend on any of it.
 
 use std::alloc::{Layout, alloc, dealloc, handle_alloc_error};
 use std::ptr::NonNull;
 
 /// One transparent huge page on x86-64 Linux.
 const HUGE_PAGE: usize = 2 << 20;
-
-/// Arrays from this size on get huge pages (at most half a page wasted: the
-/// last page is rounded up).
-const HUGE_MIN: usize = HUGE_PAGE / 2;
 
 /// The array. Only what the BVH needs: push, slice access, clone.
 pub(crate) struct Buf<T: Copy> {
@@ -49,7 +48,7 @@ impl<T: Copy> Buf<T> {
         let bytes = cap
             .checked_mul(size_of::<T>())
             .expect("BVH array size overflows");
-        if HUGE_PAGES_AVAILABLE && bytes >= HUGE_MIN {
+        if HUGE_PAGES_AVAILABLE && bytes >= HUGE_PAGE {
             (bytes.div_ceil(HUGE_PAGE) * HUGE_PAGE, true)
         } else {
             (bytes, false)
@@ -61,9 +60,13 @@ impl<T: Copy> Buf<T> {
         if want <= self.cap {
             return;
         }
-        let (bytes, huge) = Self::bytes(want.max(self.cap * 2).max(4));
+        let want = want.max(self.cap * 2).max(4);
+        let (bytes, huge) = Self::bytes(want);
         let p = if huge {
-            map_huge(bytes)
+            // Huge pages only for the pages that `want` elements fill whole: a
+            // partly used last page would be zeroed and kept whole.
+            let full = want * size_of::<T>() / HUGE_PAGE * HUGE_PAGE;
+            map_huge(bytes, full)
         } else {
             let layout = Layout::from_size_align(bytes, align_of::<T>()).expect("BVH array layout");
             // SAFETY: `layout` has a non-zero size (at least 4 elements).
@@ -183,10 +186,11 @@ const SYS_MMAP: usize = 9;
 const SYS_MUNMAP: usize = 11;
 
 /// `bytes` (a multiple of [`HUGE_PAGE`]) of fresh, zeroed, 2 MiB aligned
-/// anonymous memory, marked `MADV_HUGEPAGE` before anything touches it.
-/// The mapping is made one page larger and trimmed to the aligned part.
+/// anonymous memory, its first `advise` bytes marked `MADV_HUGEPAGE` before
+/// anything touches them. The mapping is made one page larger and trimmed to
+/// the aligned part.
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-fn map_huge(bytes: usize) -> *mut u8 {
+fn map_huge(bytes: usize, advise: usize) -> *mut u8 {
     const PROT_READ_WRITE: usize = 0x1 | 0x2;
     const MAP_PRIVATE_ANONYMOUS: usize = 0x02 | 0x20;
     const MADV_HUGEPAGE: usize = 14;
@@ -223,7 +227,9 @@ fn map_huge(bytes: usize) -> *mut u8 {
         if base + total > end {
             syscall6(SYS_MUNMAP, [end, base + total - end, 0, 0, 0, 0]);
         }
-        syscall6(SYS_MADVISE, [start, bytes, MADV_HUGEPAGE, 0, 0, 0]);
+        if advise > 0 {
+            syscall6(SYS_MADVISE, [start, advise, MADV_HUGEPAGE, 0, 0, 0]);
+        }
     }
     start as *mut u8
 }
@@ -240,7 +246,7 @@ fn unmap_huge(p: *mut u8, bytes: usize) {
 }
 
 #[cfg(not(all(target_os = "linux", target_arch = "x86_64")))]
-fn map_huge(_bytes: usize) -> *mut u8 {
+fn map_huge(_bytes: usize, _advise: usize) -> *mut u8 {
     unreachable!("HUGE_PAGES_AVAILABLE is false")
 }
 

@@ -141,7 +141,15 @@ impl TriangleBvh {
         );
         let mut bvh = TriangleBvh {
             nodes: Buf::with_capacity(tree.nodes.len() / 6 + 1),
-            tris: Buf::with_capacity(tree.order.len() / 2 + 1),
+            // Exactly the blocks `emit_leaf` makes (so the huge pages of
+            // `Buf` cover what is used).
+            tris: Buf::with_capacity(
+                tree.nodes
+                    .iter()
+                    .filter(|n| n.leaf)
+                    .map(|n| (n.b as usize).div_ceil(BLOCK))
+                    .sum(),
+            ),
             tri_count: tree.order.len(),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             skipped,
