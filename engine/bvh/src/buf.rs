@@ -152,65 +152,30 @@ impl<T: Copy + std::fmt::Debug> std::fmt::Debug for Buf<T> {
     }
 }
 
-/// Huge-page backed arrays exist on x86-64 Linux only (raw system calls, so the
-/// crate needs no `libc`); elsewhere every array is an ordinary allocation.
-const HUGE_PAGES_AVAILABLE: bool = cfg!(all(target_os = "linux", target_arch = "x86_64"));
-
-/// A raw Linux x86-64 system call with up to six arguments.
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-unsafe fn syscall6(n: usize, a: [usize; 6]) -> isize {
-    let ret: isize;
-    // SAFETY: the caller passes a system call and arguments that are valid for
-    // this process; `syscall` clobbers rcx and r11 and touches no stack.
-    unsafe {
-        std::arch::asm!(
-            "syscall",
-            inlateout("rax") n as isize => ret,
-            in("rdi") a[0],
-            in("rsi") a[1],
-            in("rdx") a[2],
-            in("r10") a[3],
-            in("r8") a[4],
-            in("r9") a[5],
-            lateout("rcx") _,
-            lateout("r11") _,
-            options(nostack),
-        );
-    }
-    ret
-}
-
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-const SYS_MMAP: usize = 9;
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-const SYS_MUNMAP: usize = 11;
+/// Huge-page backed arrays exist on Linux only (`mmap` + `madvise(MADV_HUGEPAGE)`);
+/// elsewhere every array is an ordinary allocation.
+const HUGE_PAGES_AVAILABLE: bool = cfg!(target_os = "linux");
 
 /// `bytes` (a multiple of [`HUGE_PAGE`]) of fresh, zeroed, 2 MiB aligned
 /// anonymous memory, its first `advise` bytes marked `MADV_HUGEPAGE` before
 /// anything touches them. The mapping is made one page larger and trimmed to
 /// the aligned part.
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+#[cfg(target_os = "linux")]
 fn map_huge(bytes: usize, advise: usize) -> *mut u8 {
-    const PROT_READ_WRITE: usize = 0x1 | 0x2;
-    const MAP_PRIVATE_ANONYMOUS: usize = 0x02 | 0x20;
-    const MADV_HUGEPAGE: usize = 14;
     let total = bytes + HUGE_PAGE;
     // SAFETY: an anonymous private mapping at an address the kernel picks
     // aliases no existing memory.
     let base = unsafe {
-        syscall6(
-            SYS_MMAP,
-            [
-                0,
-                total,
-                PROT_READ_WRITE,
-                MAP_PRIVATE_ANONYMOUS,
-                usize::MAX,
-                0,
-            ],
+        libc::mmap(
+            std::ptr::null_mut(),
+            total,
+            libc::PROT_READ | libc::PROT_WRITE,
+            libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+            -1,
+            0,
         )
     };
-    if base < 0 {
+    if base == libc::MAP_FAILED {
         handle_alloc_error(Layout::from_size_align(bytes, HUGE_PAGE).expect("layout"));
     }
     let base = base as usize;
@@ -221,36 +186,33 @@ fn map_huge(bytes: usize, advise: usize) -> *mut u8 {
     // huge pages), so the results are ignored.
     unsafe {
         if start > base {
-            syscall6(SYS_MUNMAP, [base, start - base, 0, 0, 0, 0]);
+            libc::munmap(base as *mut libc::c_void, start - base);
         }
         let end = start + bytes;
         if base + total > end {
-            syscall6(SYS_MUNMAP, [end, base + total - end, 0, 0, 0, 0]);
+            libc::munmap(end as *mut libc::c_void, base + total - end);
         }
         if advise > 0 {
-            syscall6(SYS_MADVISE, [start, advise, MADV_HUGEPAGE, 0, 0, 0]);
+            libc::madvise(start as *mut libc::c_void, advise, libc::MADV_HUGEPAGE);
         }
     }
     start as *mut u8
 }
 
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-const SYS_MADVISE: usize = 28;
-
 /// Releases a [`map_huge`] mapping.
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+#[cfg(target_os = "linux")]
 fn unmap_huge(p: *mut u8, bytes: usize) {
     // SAFETY: `p..p + bytes` is a mapping made by `map_huge` that the caller
     // owns and no longer uses.
-    unsafe { syscall6(SYS_MUNMAP, [p as usize, bytes, 0, 0, 0, 0]) };
+    unsafe { libc::munmap(p.cast(), bytes) };
 }
 
-#[cfg(not(all(target_os = "linux", target_arch = "x86_64")))]
+#[cfg(not(target_os = "linux"))]
 fn map_huge(_bytes: usize, _advise: usize) -> *mut u8 {
     unreachable!("HUGE_PAGES_AVAILABLE is false")
 }
 
-#[cfg(not(all(target_os = "linux", target_arch = "x86_64")))]
+#[cfg(not(target_os = "linux"))]
 fn unmap_huge(_p: *mut u8, _bytes: usize) {
     unreachable!("HUGE_PAGES_AVAILABLE is false")
 }
