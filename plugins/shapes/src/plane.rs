@@ -76,12 +76,15 @@ impl Shape for PlaneShape {
         let denom = ray.dir.dot(self.n);
         let w = self.point - ray.origin;
         let num = w.dot(self.n);
+        // t = num / denom > 0 needs equal signs (a zero or NaN num or denom gives a t that
+        // fails below anyway), so rays leaving the plane (about half) stop here, before the
+        // error bound and the division. Both tests only reject, so their order is free.
+        if (num > 0.0) != (denom > 0.0) {
+            return None;
+        }
         // The origin's signed distance is known only to within this: closer means "on it".
         let num_err = gamma(4) * (self.point.abs() + ray.origin.abs()).dot(self.n.abs());
-        // t = num / denom > 0 needs equal signs; num != 0 past the next test, and a zero or
-        // NaN denom gives an infinite or NaN t that fails below anyway. Rays leaving the plane
-        // (half of them) skip the division.
-        if !(num.abs() > num_err) || (num > 0.0) != (denom > 0.0) {
+        if !(num.abs() > num_err) {
             return None;
         }
         let t = num / denom;
