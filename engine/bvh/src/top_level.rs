@@ -328,17 +328,33 @@ impl Bvh {
 
 /// The ray splatted for 4-wide box tests, with the near/far rows chosen per axis.
 struct Ray4 {
-    org: [[f32; W]; 3],
-    inv: [[f32; W]; 3],
-    inv_far: [[f32; W]; 3],
+    #[cfg(target_arch = "x86_64")]
+    org: [std::arch::x86_64::__m128; 3],
+    #[cfg(target_arch = "x86_64")]
+    inv: [std::arch::x86_64::__m128; 3],
+    #[cfg(target_arch = "x86_64")]
+    inv_far: [std::arch::x86_64::__m128; 3],
+    #[cfg(not(target_arch = "x86_64"))]
+    org: [f32; 3],
+    #[cfg(not(target_arch = "x86_64"))]
+    inv: [f32; 3],
+    #[cfg(not(target_arch = "x86_64"))]
+    inv_far: [f32; 3],
     near: [usize; 3],
     far: [usize; 3],
 }
 
 impl Ray4 {
-    #[inline]
+    #[inline(always)]
     fn new(r: &PreparedRay) -> Self {
-        let splat = |v: Vec3| [[v.x; W], [v.y; W], [v.z; W]];
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of the x86-64 baseline.
+        let splat = |v: Vec3| unsafe {
+            use std::arch::x86_64::_mm_set1_ps;
+            [_mm_set1_ps(v.x), _mm_set1_ps(v.y), _mm_set1_ps(v.z)]
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let splat = |v: Vec3| v.to_array();
         Self {
             org: splat(r.org),
             inv: splat(r.inv),
@@ -356,17 +372,16 @@ impl Ray4 {
     fn test(&self, n: &Node4, t_max: f32) -> (u32, [f32; W]) {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: SSE is part of the x86-64 baseline; the loads are of 16-byte aligned
-        // `[f32; 4]` rows (`Node4` is `align(16)`) or unaligned loads of local arrays.
+        // `[f32; 4]` rows (`Node4` is `align(16)`).
         unsafe {
             use std::arch::x86_64::*;
             let mut t0 = _mm_setzero_ps();
             let mut t1 = _mm_set1_ps(t_max);
             for a in 0..3 {
-                let o = _mm_loadu_ps(self.org[a].as_ptr());
                 let bn = _mm_load_ps(n.b[self.near[a]].as_ptr());
                 let bf = _mm_load_ps(n.b[self.far[a]].as_ptr());
-                let tn = _mm_mul_ps(_mm_sub_ps(bn, o), _mm_loadu_ps(self.inv[a].as_ptr()));
-                let tf = _mm_mul_ps(_mm_sub_ps(bf, o), _mm_loadu_ps(self.inv_far[a].as_ptr()));
+                let tn = _mm_mul_ps(_mm_sub_ps(bn, self.org[a]), self.inv[a]);
+                let tf = _mm_mul_ps(_mm_sub_ps(bf, self.org[a]), self.inv_far[a]);
                 t0 = _mm_max_ps(tn, t0);
                 t1 = _mm_min_ps(tf, t1);
             }
@@ -383,8 +398,8 @@ impl Ray4 {
                 let mut t0 = 0.0f32;
                 let mut t1 = t_max;
                 for a in 0..3 {
-                    let tn = (n.b[self.near[a]][lane] - self.org[a][lane]) * self.inv[a][lane];
-                    let tf = (n.b[self.far[a]][lane] - self.org[a][lane]) * self.inv_far[a][lane];
+                    let tn = (n.b[self.near[a]][lane] - self.org[a]) * self.inv[a];
+                    let tf = (n.b[self.far[a]][lane] - self.org[a]) * self.inv_far[a];
                     t0 = if tn > t0 { tn } else { t0 };
                     t1 = if tf < t1 { tf } else { t1 };
                 }
