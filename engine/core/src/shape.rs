@@ -234,19 +234,32 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
 
     #[inline]
     fn closest(&self, ray: &Ray, t_max: f64) -> Option<(u32, ShapeHit)> {
-        let mut best: Option<(u32, ShapeHit)> = None;
-        let mut best_key: Option<(f64, u32)> = None;
+        // The best hit's parts kept in separate scalars (not an `Option` of a tuple updated
+        // in place): the in-place copy compiled to overlapping stack stores and loads that
+        // stalled store forwarding on every accepted hit.
+        let mut found = false;
+        let (mut best_i, mut best_t, mut best_object) = (0usize, 0.0f64, 0u32);
+        let (mut best_param, mut best_sub) = (crate::DVec2::ZERO, 0u32);
         let mut limit = next_up(t_max);
         for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
-            if let Some(h) = shape.intersect(ray, limit)
-                && better(h.t, object, best_key, t_max)
-            {
-                best = Some((i as u32, h));
-                best_key = Some((h.t, object));
-                limit = next_up(h.t);
+            if let Some(h) = shape.intersect(ray, limit) {
+                let key = found.then_some((best_t, best_object));
+                if better(h.t, object, key, t_max) {
+                    found = true;
+                    (best_i, best_t, best_object) = (i, h.t, object);
+                    (best_param, best_sub) = (h.param, h.sub);
+                    limit = next_up(h.t);
+                }
             }
         }
-        best
+        found.then_some((
+            best_i as u32,
+            ShapeHit {
+                t: best_t,
+                param: best_param,
+                sub: best_sub,
+            },
+        ))
     }
 
     #[inline]
