@@ -174,11 +174,32 @@ impl SceneGeometry {
         if let Some(top) = &self.top {
             return self.closest_top(top, ray, t_max);
         }
-        let mut best: Option<SceneHit> = None;
-        for si in 0..self.sets.len() {
-            self.offer_set(si, ray, t_max, &mut best);
+        // The best hit in scalars, the result built once at the end: updating an
+        // `Option<SceneHit>` in place compiled to overlapping stack stores and loads that
+        // stalled store forwarding on every query.
+        let mut found: Option<(u32, u32, u32)> = None; // (set, prim, object)
+        let mut best = ShapeHit {
+            t: 0.0,
+            param: raystage_core::DVec2::ZERO,
+            sub: 0,
+        };
+        for (si, set) in self.sets.iter().enumerate() {
+            let limit = found.map_or(t_max, |_| next_up(best.t));
+            let Some((prim, h)) = set.closest(ray, limit) else {
+                continue;
+            };
+            let object = set.object(prim);
+            if better(h.t, object, found.map(|f| (best.t, f.2)), t_max) {
+                found = Some((si as u32, prim, object));
+                best = h;
+            }
         }
-        best
+        found.map(|(set, prim, object)| SceneHit {
+            set,
+            prim,
+            object,
+            hit: best,
+        })
     }
 
     /// Merges table `si`'s closest hit into `best`.
