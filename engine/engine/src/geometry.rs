@@ -165,15 +165,24 @@ impl SceneGeometry {
     }
 
     /// Closest hit with `0 < t < t_max`; ties go to the lower object id (file order).
-    #[inline]
+    ///
+    /// The validity test is inlined into the caller, where the ray's components are still in
+    /// registers: done in the callee, it reloaded them (two at a time) right after the caller
+    /// had stored them one at a time, which stalled store forwarding on every secondary ray.
+    #[inline(always)]
     #[must_use]
     pub fn closest(&self, ray: &Ray, t_max: f64) -> Option<SceneHit> {
         if !ray.is_valid() {
             return None;
         }
-        if let Some(top) = &self.top {
-            return self.closest_top(top, ray, t_max);
+        match &self.top {
+            Some(top) => self.closest_top(top, ray, t_max),
+            None => self.closest_flat(ray, t_max),
         }
+    }
+
+    /// [`SceneGeometry::closest`] over every table (no top level), for a valid ray.
+    fn closest_flat(&self, ray: &Ray, t_max: f64) -> Option<SceneHit> {
         // The best hit in scalars, the result built once at the end: updating an
         // `Option<SceneHit>` in place compiled to overlapping stack stores and loads that
         // stalled store forwarding on every query.
@@ -331,15 +340,21 @@ impl SceneGeometry {
     }
 
     /// Whether anything is hit with `0 < t < t_max`.
-    #[inline]
+    /// The validity test is inlined into the caller, as for [`SceneGeometry::closest`].
+    #[inline(always)]
     #[must_use]
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
         if !ray.is_valid() {
             return false;
         }
-        if let Some(top) = &self.top {
-            return self.occluded_top(top, ray, t_max);
+        match &self.top {
+            Some(top) => self.occluded_top(top, ray, t_max),
+            None => self.occluded_flat(ray, t_max),
         }
+    }
+
+    /// [`SceneGeometry::occluded`] over every table (no top level), for a valid ray.
+    fn occluded_flat(&self, ray: &Ray, t_max: f64) -> bool {
         self.sets.iter().any(|set| set.occluded(ray, t_max))
     }
 

@@ -286,6 +286,9 @@ fn spawn(s: &SurfaceHit, dir: DVec3) -> Ray {
 }
 
 impl Shader<'_> {
+    // Inlined into `shade_hit`, where the spawned ray is still in registers (see
+    // `SceneGeometry::closest`).
+    #[inline(always)]
     fn cast(&self, ray: &Ray, depth: u32, st: &mut SampleState<'_>) -> Rgb {
         let hit = if self.detailed {
             let mut cost = raystage_core::TraversalCost::default();
@@ -296,9 +299,11 @@ impl Shader<'_> {
         } else {
             self.geometry.closest(ray, f64::INFINITY)
         };
-        match hit {
+        // By reference: moving the hit out of the `Option` copied it in 16-byte pieces just
+        // after the query wrote it field by field (a store-forwarding stall per bounce).
+        match &hit {
             None => sky(ray),
-            Some(hit) => self.shade_hit(ray, &hit, depth, st),
+            Some(hit) => self.shade_hit(ray, hit, depth, st),
         }
     }
 
