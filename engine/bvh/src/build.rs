@@ -63,6 +63,37 @@ pub(crate) struct BinaryTree {
     pub order: Vec<u32>,
 }
 
+impl BinaryTree {
+    /// The children of binary inner node `n` for a `W`-wide node, and how many: opens the
+    /// inner child with the largest surface area (the one most rays would descend into, so
+    /// the one whose removal saves most SAH cost) until `W` are gathered or all are leaves.
+    pub fn wide_children<const W: usize>(&self, n: u32) -> ([u32; W], usize) {
+        let node = &self.nodes[n as usize];
+        debug_assert!(!node.leaf && W >= 2);
+        let mut kids = [0u32; W];
+        kids[0] = node.a;
+        kids[1] = node.b;
+        let mut k = 2;
+        while k < W {
+            let mut best = None;
+            let mut best_area = -1.0;
+            for (i, &c) in kids[..k].iter().enumerate() {
+                let cn = &self.nodes[c as usize];
+                if !cn.leaf && cn.bounds.area() > best_area {
+                    best_area = cn.bounds.area();
+                    best = Some(i);
+                }
+            }
+            let Some(i) = best else { break };
+            let cn = self.nodes[kids[i] as usize];
+            kids[i] = cn.a;
+            kids[k] = cn.b;
+            k += 1;
+        }
+        (kids, k)
+    }
+}
+
 /// A primitive's box as the builder moves it around, so partitions move
 /// contiguous records instead of chasing indices. The w lanes are 0: an index
 /// stored there as float bits would be a denormal, and SIMD arithmetic on

@@ -193,10 +193,8 @@ impl TriangleBvh {
         LEAF_BIT | first
     }
 
-    /// Fills `self.nodes[out]` from binary inner node `n`: opens the inner
-    /// child with the largest surface area (the one most rays would descend
-    /// into, so the one whose removal saves most SAH cost) until eight
-    /// children are gathered.
+    /// Fills `self.nodes[out]` from binary inner node `n` and its subtree
+    /// ([`BinaryTree::wide_children`] picks the eight children).
     fn collapse(
         &mut self,
         tree: &BinaryTree,
@@ -204,28 +202,7 @@ impl TriangleBvh {
         out: usize,
         src: &impl Fn(u32) -> [[f32; 3]; 3],
     ) {
-        let node = &tree.nodes[n as usize];
-        debug_assert!(!node.leaf);
-        let mut kids = [0u32; WIDTH];
-        kids[0] = node.a;
-        kids[1] = node.b;
-        let mut k = 2;
-        while k < WIDTH {
-            let mut best = None;
-            let mut best_area = -1.0;
-            for (i, &c) in kids[..k].iter().enumerate() {
-                let cn = &tree.nodes[c as usize];
-                if !cn.leaf && cn.bounds.area() > best_area {
-                    best_area = cn.bounds.area();
-                    best = Some(i);
-                }
-            }
-            let Some(i) = best else { break };
-            let cn = tree.nodes[kids[i] as usize];
-            kids[i] = cn.a;
-            kids[k] = cn.b;
-            k += 1;
-        }
+        let (kids, k) = tree.wide_children::<WIDTH>(n);
         for (lane, &c) in kids[..k].iter().enumerate() {
             let cn = tree.nodes[c as usize];
             let child = if cn.leaf {

@@ -132,29 +132,10 @@ impl Bvh {
         LEAF | (self.leaves.len() - 1) as u32
     }
 
-    /// Fills `self.nodes[out]` from binary inner node `n`, opening the inner child with
-    /// the largest surface area (the one most rays descend into) until four are gathered.
+    /// Fills `self.nodes[out]` from binary inner node `n` and its subtree
+    /// ([`BinaryTree::wide_children`] picks the four children).
     fn collapse(&mut self, tree: &BinaryTree, n: u32, out: usize) {
-        let node = &tree.nodes[n as usize];
-        debug_assert!(!node.leaf);
-        let mut kids = [node.a, node.b, 0, 0];
-        let mut k = 2;
-        while k < W {
-            let mut best = None;
-            let mut best_area = -1.0;
-            for (i, &c) in kids[..k].iter().enumerate() {
-                let cn = &tree.nodes[c as usize];
-                if !cn.leaf && cn.bounds.area() > best_area {
-                    best_area = cn.bounds.area();
-                    best = Some(i);
-                }
-            }
-            let Some(i) = best else { break };
-            let cn = tree.nodes[kids[i] as usize];
-            kids[i] = cn.a;
-            kids[k] = cn.b;
-            k += 1;
-        }
+        let (kids, k) = tree.wide_children::<W>(n);
         for (lane, &c) in kids[..k].iter().enumerate() {
             let cn = tree.nodes[c as usize];
             let child = if cn.leaf {
