@@ -4,7 +4,7 @@
 //!   watertight triangle test (robustness.md B.3) and a robust slab test (B.5).
 //! - [`Bvh`]: a SAH BVH over boxes with 4-wide SSE nodes, traversed with a closure (top level).
 //! - [`rayfile`]: the `RAYS` / `HITS` files of `raybench.py`.
-//! - [`bench`](mod@bench)(mod@bench): the ray-casting benchmark driver and a minimal OBJ reader.
+//! - [`bench`](mod@bench): the ray-casting benchmark driver and a minimal OBJ reader.
 //!
 //! Conventions: rays are `origin + t * dir` with `dir` of any non-zero length;
 //! queries report hits with `0 < t <= t_max` only (no user `t_min`; "t > 0" is
