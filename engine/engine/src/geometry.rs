@@ -172,17 +172,28 @@ impl SceneGeometry {
     #[inline(always)]
     #[must_use]
     pub fn closest(&self, ray: &Ray, t_max: f64) -> Option<SceneHit> {
+        let mut hit = None;
+        self.closest_to(ray, t_max, &mut hit);
+        hit
+    }
+
+    /// [`SceneGeometry::closest`] written to `out`: the queries write the result's fields
+    /// straight into its final place (a hit buffer), where returning it by value had them
+    /// written to a temporary and copied in wider pieces at once (a store-forwarding stall).
+    #[inline(always)]
+    pub fn closest_to(&self, ray: &Ray, t_max: f64, out: &mut Option<SceneHit>) {
         if !ray.is_valid() {
-            return None;
+            *out = None;
+            return;
         }
         match &self.top {
-            Some(top) => self.closest_top(top, ray, t_max),
-            None => self.closest_flat(ray, t_max),
+            Some(top) => self.closest_top(top, ray, t_max, out),
+            None => self.closest_flat(ray, t_max, out),
         }
     }
 
     /// [`SceneGeometry::closest`] over every table (no top level), for a valid ray.
-    fn closest_flat(&self, ray: &Ray, t_max: f64) -> Option<SceneHit> {
+    fn closest_flat(&self, ray: &Ray, t_max: f64, out: &mut Option<SceneHit>) {
         // The best hit in scalars, the result built once at the end: updating an
         // `Option<SceneHit>` in place compiled to overlapping stack stores and loads that
         // stalled store forwarding on every query.
@@ -203,12 +214,12 @@ impl SceneGeometry {
                 best = h;
             }
         }
-        found.map(|(set, prim, object)| SceneHit {
+        *out = found.map(|(set, prim, object)| SceneHit {
             set,
             prim,
             object,
             hit: best,
-        })
+        });
     }
 
     /// Merges table `si`'s closest hit into `best`.
@@ -233,23 +244,22 @@ impl SceneGeometry {
     /// [`SceneGeometry::closest`] through the top-level BVH. Out of line: the traversal's
     /// stack must not enlarge the frames of the shading recursion.
     #[inline(never)]
-    fn closest_top(&self, top: &TopLevel, ray: &Ray, t_max: f64) -> Option<SceneHit> {
-        let mut best: Option<SceneHit> = None;
+    fn closest_top(&self, top: &TopLevel, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) {
+        *best = None;
         for &s in &top.unbounded_sets {
-            self.offer_set(s as usize, ray, t_max, &mut best);
+            self.offer_set(s as usize, ray, t_max, best);
         }
         for &(s, p) in &top.unbounded_rest {
             let object = self.sets[s as usize].object(p);
-            self.offer(s, p, object, ray, t_max, &mut best);
+            self.offer(s, p, object, ray, t_max, best);
         }
         let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
         let start = best.map_or(t_max, |b| b.hit.t);
         top.bvh.traverse(&r32, up32(start), |i, _| {
             let [s, p, object] = top.refs[i as usize];
-            self.offer(s, p, object, ray, t_max, &mut best)
+            self.offer(s, p, object, ray, t_max, best)
                 .then(|| up32(best.map_or(t_max, |b| b.hit.t)))
         });
-        best
     }
 
     /// Tests one primitive; replaces `best` and returns true if it is closer.

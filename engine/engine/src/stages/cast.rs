@@ -28,12 +28,12 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         tile.counters.bvh_nodes_visited += cost.bvh_nodes;
         tile.counters.primitive_tests += cost.primitives;
     } else {
-        // Written in place: collecting through `extend` copied each 56-byte result out of a
-        // stack temporary that had just been written field by field (a store-forwarding stall).
+        // Written in place (`closest_to`): collecting results by value copied each 56-byte
+        // hit out of a temporary just written field by field (a store-forwarding stall).
         let start = tile.hits.len();
         tile.hits.resize(start + tile.rays.len(), None);
         for (slot, r) in tile.hits[start..].iter_mut().zip(&tile.rays) {
-            *slot = geometry.closest(r, f64::INFINITY);
+            geometry.closest_to(r, f64::INFINITY, slot);
         }
     }
     let pixels = tile.pixel_count();
