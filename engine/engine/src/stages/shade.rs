@@ -181,11 +181,16 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
                 want_direct: capture && s == 0,
                 rays_left: RAY_BUDGET,
             };
-            let ray = tile.rays[k];
-            let c = match &tile.hits[k] {
-                None => sky(&ray),
-                Some(hit) => shader.shade_hit(&ray, hit, recursion, &mut state),
-            };
+            let ray = &tile.rays[k];
+            // The colour is written into its slot directly: returned by value and then
+            // pushed, it was copied in wider pieces just after being written (a
+            // store-forwarding stall per sample).
+            tile.samples.push(Rgb::ZERO);
+            let c = tile.samples.last_mut().expect("just pushed");
+            match &tile.hits[k] {
+                None => *c = sky(ray),
+                Some(hit) => *c = shader.shade_hit(ray, hit, recursion, &mut state),
+            }
             deepest = deepest.max(state.deepest);
             if let Some(d) = state.direct {
                 direct = d;
@@ -193,8 +198,8 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
             let ok = c.is_finite();
             if !ok {
                 counters.nonfinite_dropped += 1;
+                *c = Rgb::ZERO;
             }
-            tile.samples.push(if ok { c } else { Rgb::ZERO });
             tile.valid.push(ok);
         }
         if let Some(c) = &mut tile.capture {
