@@ -30,46 +30,8 @@ enum Command {
         /// Output image; the extension picks the format (.ppm, .png, .pfm).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Seed of every random stream (overrides the scene's).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// No progress bar and no summary.
-        #[arg(short, long)]
-        quiet: bool,
-        /// Detailed counters (BVH nodes visited, primitive tests: slower traversal).
-        #[arg(long)]
-        stats: bool,
-        /// Write the run's timings and counters as JSON to this file (`-` for stdout).
-        #[arg(long, value_name = "FILE")]
-        stats_json: Option<PathBuf>,
-        /// Run every stage and path even where the scene does not need it (same image, more
-        /// work: the baseline for measuring what leaving work out saves).
-        #[arg(long)]
-        force_all: bool,
-        /// Sampler for random pixel positions, light samples and occlusion directions
-        /// (overrides the scene's `sampler`).
-        #[arg(long, value_parser = parse_sampler)]
-        sampler: Option<raystage_core::SamplerKind>,
-        /// `paired` (default): stratified and Sobol samples are two independently randomised
-        /// patterns, which calibrate the error estimate; `single`: one pattern (a little less
-        /// error; the estimate is then an upper bound). Overrides the scene's `randomisation`.
-        #[arg(long, value_parser = raystage_core::Randomisation::parse)]
-        randomisation: Option<raystage_core::Randomisation>,
-        /// Render progressively (passes of samples) for at most this many seconds.
-        #[arg(long, value_name = "SECONDS")]
-        time_budget: Option<f64>,
-        /// Render progressively until the estimated rms error is at most E.
-        #[arg(long, value_name = "E")]
-        target_error: Option<f64>,
-        /// Samples per pixel in each progressive pass (default: the scene's samples per pixel).
-        #[arg(long, value_name = "N")]
-        pass_samples: Option<u32>,
-        /// Write the per-pixel standard error of the mean as an image (.pfm, .png, .ppm).
-        #[arg(long, value_name = "FILE")]
-        error_image: Option<PathBuf>,
+        #[command(flatten)]
+        options: RenderOptions,
     },
     /// Render at increasing sample counts, measure the error against a reference, and write
     /// a CSV and a log-log plot of error against time, one curve per sampler.
@@ -144,35 +106,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render {
             scene,
             output,
-            threads,
-            seed,
-            quiet,
-            stats,
-            stats_json,
-            force_all,
-            sampler,
-            randomisation,
-            time_budget,
-            target_error,
-            pass_samples,
-            error_image,
-        } => {
-            let opts = RenderOptions {
-                threads,
-                seed,
-                quiet,
-                stats,
-                stats_json,
-                force_all,
-                sampler,
-                randomisation,
-                time_budget,
-                target_error,
-                pass_samples,
-                error_image,
-            };
-            render(&scene, output, &opts)
-        }
+            options,
+        } => render(&scene, output, &options),
         Command::Converge(args) => raystage::converge::run(&args),
         Command::Stage {
             name,
@@ -323,18 +258,48 @@ fn set_output(e: &mut Engine, scene: &Path, output: Option<PathBuf>) -> Result<P
     Ok(out)
 }
 
+/// The options of `raystage render`.
+#[derive(clap::Args)]
 struct RenderOptions {
+    /// Worker threads (default: all cores).
+    #[arg(long)]
     threads: Option<usize>,
+    /// Seed of every random stream (overrides the scene's).
+    #[arg(long)]
     seed: Option<u64>,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
     quiet: bool,
+    /// Detailed counters (BVH nodes visited, primitive tests: slower traversal).
+    #[arg(long)]
     stats: bool,
+    /// Write the run's timings and counters as JSON to this file (`-` for stdout).
+    #[arg(long, value_name = "FILE")]
     stats_json: Option<PathBuf>,
+    /// Run every stage and path even where the scene does not need it (same image, more
+    /// work: the baseline for measuring what leaving work out saves).
+    #[arg(long)]
     force_all: bool,
+    /// Sampler for random pixel positions, light samples and occlusion directions
+    /// (overrides the scene's `sampler`).
+    #[arg(long, value_parser = parse_sampler)]
     sampler: Option<raystage_core::SamplerKind>,
+    /// `paired` (default): stratified and Sobol samples are two independently randomised
+    /// patterns, which calibrate the error estimate; `single`: one pattern (a little less
+    /// error; the estimate is then an upper bound). Overrides the scene's `randomisation`.
+    #[arg(long, value_parser = raystage_core::Randomisation::parse)]
     randomisation: Option<raystage_core::Randomisation>,
+    /// Render progressively (passes of samples) for at most this many seconds.
+    #[arg(long, value_name = "SECONDS")]
     time_budget: Option<f64>,
+    /// Render progressively until the estimated rms error is at most E.
+    #[arg(long, value_name = "E")]
     target_error: Option<f64>,
+    /// Samples per pixel in each progressive pass (default: the scene's samples per pixel).
+    #[arg(long, value_name = "N")]
     pass_samples: Option<u32>,
+    /// Write the per-pixel standard error of the mean as an image (.pfm, .png, .ppm).
+    #[arg(long, value_name = "FILE")]
     error_image: Option<PathBuf>,
 }
 
