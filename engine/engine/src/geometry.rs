@@ -194,32 +194,10 @@ impl SceneGeometry {
 
     /// [`SceneGeometry::closest`] over every table (no top level), for a valid ray.
     fn closest_flat(&self, ray: &Ray, t_max: f64, out: &mut Option<SceneHit>) {
-        // The best hit in scalars, the result built once at the end: updating an
-        // `Option<SceneHit>` in place compiled to overlapping stack stores and loads that
-        // stalled store forwarding on every query.
-        let mut found: Option<(u32, u32, u32)> = None; // (set, prim, object)
-        let mut best = ShapeHit {
-            t: 0.0,
-            param: raystage_core::DVec2::ZERO,
-            sub: 0,
-        };
-        for (si, set) in self.sets.iter().enumerate() {
-            let limit = found.map_or(t_max, |_| next_up(best.t));
-            let Some((prim, h)) = set.closest(ray, limit) else {
-                continue;
-            };
-            let object = set.object(prim);
-            if better(h.t, object, found.map(|f| (best.t, f.2)), t_max) {
-                found = Some((si as u32, prim, object));
-                best = h;
-            }
+        *out = None;
+        for si in 0..self.sets.len() {
+            self.offer_set(si, ray, t_max, out);
         }
-        *out = found.map(|(set, prim, object)| SceneHit {
-            set,
-            prim,
-            object,
-            hit: best,
-        });
     }
 
     /// Merges table `si`'s closest hit into `best`.
