@@ -469,18 +469,15 @@ impl Shader<'_> {
                 let v = if cast == 0 || blocked[k / CHUNK][k % CHUNK] {
                     0.0
                 } else {
-                    let l = to_light[j].length();
-                    if l > 0.0 && l.is_finite() {
-                        (dot[j] / l).abs()
-                    } else {
-                        0.0
-                    }
+                    lambert(dot[j], to_light[j])
                 };
                 each(v);
             }
         }
     }
 
+    /// One light sample with its own shadow ray: the point-light path (the soft-shadow
+    /// path, [`Shader::light_samples`], gives the same values in bundles).
     fn light_sample(
         &self,
         s: &SurfaceHit,
@@ -508,12 +505,7 @@ impl Shader<'_> {
         {
             return 0.0;
         }
-        let len = to_light.length();
-        if len > 0.0 && len.is_finite() {
-            (dot / len).abs()
-        } else {
-            0.0
-        }
+        lambert(dot, to_light)
     }
 
     /// Legacy ambient occlusion (4.7, with the 2020 dialect's sample count and radius).
@@ -552,6 +544,18 @@ impl Shader<'_> {
             };
         }
         (sum / f64::from(o.samples)).min(th) / th
+    }
+}
+
+/// The Lambert factor `|n . l| / |l|` of an unoccluded light sample, from `dot = n . l`;
+/// 0 for a degenerate (zero or non-finite) `to_light`.
+#[inline]
+fn lambert(dot: f64, to_light: DVec3) -> f64 {
+    let len = to_light.length();
+    if len > 0.0 && len.is_finite() {
+        (dot / len).abs()
+    } else {
+        0.0
     }
 }
 
