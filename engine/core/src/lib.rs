@@ -9,6 +9,7 @@
 //! - deterministic random numbers keyed by (seed, pixel, sample, dimension): [`SampleStream`].
 
 pub mod aabb;
+pub mod bundle;
 pub mod camera;
 pub mod float;
 pub mod hit;
@@ -19,11 +20,13 @@ pub mod sampler;
 pub mod sampling;
 pub mod settings;
 pub mod shape;
+pub mod simd;
 pub mod surface;
 pub mod texture;
 pub mod validate;
 
 pub use aabb::Aabb;
+pub use bundle::{LANES, LaneMask, RayBundle};
 pub use camera::{Camera, CameraBasis};
 pub use glam::{DVec2, DVec3};
 pub use hit::{ShapeHit, SurfaceHit, UvKind};

@@ -36,6 +36,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::bundle::LANES;
 use crate::sampling::{SampleStream, mix64};
 
 /// Which sampler draws pixel, light and occlusion samples.
@@ -239,6 +240,29 @@ impl Sampler {
         self.next_set_of::<3>()
     }
 
+    /// `m` (at most [`LANES`]) calls of [`Sampler::next_3d`] at once, the components of set
+    /// `j` in `x[j]`, `y[j]`, `z[j]` (lanes from `m` on are left as they were, or filled with
+    /// unused numbers). Independent numbers are hashed in SIMD lanes.
+    pub fn next_3d_lanes(
+        &mut self,
+        m: usize,
+        x: &mut [f64; LANES],
+        y: &mut [f64; LANES],
+        z: &mut [f64; LANES],
+    ) {
+        debug_assert!(m <= LANES);
+        if self.set.kind == SamplerKind::Independent {
+            let first = self.stream.dimension();
+            independent_3d(&self.stream, first, x, y, z);
+            self.stream = self.stream.at_dimension(first + 3 * m as u64);
+            self.next_set += m as u32;
+            return;
+        }
+        for j in 0..m.min(LANES) {
+            [x[j], y[j], z[j]] = self.next_3d();
+        }
+    }
+
     fn next_set_of<const D: usize>(&mut self) -> [f64; D] {
         let set_index = self.next_set;
         self.next_set += 1;
@@ -306,6 +330,35 @@ impl Sampler {
             }
         }
         out
+    }
+}
+
+crate::simd_dispatch!(
+    /// [`independent_3d_lanes`] compiled for the widest SIMD the CPU has.
+    fn independent_3d(
+        stream: &SampleStream,
+        first: u64,
+        x: &mut [f64; LANES],
+        y: &mut [f64; LANES],
+        z: &mut [f64; LANES],
+    ) => independent_3d_lanes
+);
+
+/// Set `j` of independent 3-d sets starting at dimension `first`: dimensions
+/// `first + 3 j + (0, 1, 2)`, as `next_3d` draws them one after another.
+#[inline(always)]
+fn independent_3d_lanes(
+    stream: &SampleStream,
+    first: u64,
+    x: &mut [f64; LANES],
+    y: &mut [f64; LANES],
+    z: &mut [f64; LANES],
+) {
+    for j in 0..LANES {
+        let d = first.wrapping_add(3 * j as u64);
+        x[j] = stream.value_at(d);
+        y[j] = stream.value_at(d.wrapping_add(1));
+        z[j] = stream.value_at(d.wrapping_add(2));
     }
 }
 
@@ -413,6 +466,25 @@ fn permute(mut i: u32, len: u32, p: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lanes_of_3d_sets_equal_sets_drawn_one_by_one() {
+        for kind in SamplerKind::ALL {
+            for m in [0, 1, 5, LANES] {
+                let s = set(kind, 16).sampler(1234, 3).after_camera();
+                let (mut a, mut b) = (s.clone(), s);
+                let [mut x, mut y, mut z] = [[0.0; LANES]; 3];
+                a.next_2d();
+                b.next_2d();
+                a.next_3d_lanes(m, &mut x, &mut y, &mut z);
+                for j in 0..m {
+                    assert_eq!([x[j], y[j], z[j]], b.next_3d(), "{kind:?} set {j} of {m}");
+                }
+                // Both continue with the same numbers.
+                assert_eq!(a.next_3d(), b.next_3d(), "{kind:?} after {m}");
+            }
+        }
+    }
 
     fn set(kind: SamplerKind, count: u32) -> SampleSet {
         SampleSet {

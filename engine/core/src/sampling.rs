@@ -63,8 +63,17 @@ impl SampleStream {
     /// Next uniform number in [0, 1).
     #[inline]
     pub fn next_f64(&mut self) -> f64 {
-        let bits = mix64(self.key ^ self.dim.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let v = self.value_at(self.dim);
         self.dim += 1;
+        v
+    }
+
+    /// The number of dimension `dim` (what `next_f64` gives there), without advancing: a
+    /// pure function, so lanes of a SIMD loop can draw several dimensions at once.
+    #[inline(always)]
+    #[must_use]
+    pub fn value_at(&self, dim: u64) -> f64 {
+        let bits = mix64(self.key ^ dim.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 

@@ -4,7 +4,8 @@
 //! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
 //! ([`ShapeSet`]), never per primitive.
 
-use crate::{Aabb, DVec3, Ray, ShapeHit, SurfaceHit};
+use crate::bundle::{LaneMask, RayBundle};
+use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
 
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
 /// defaults.
@@ -32,15 +33,14 @@ pub trait Shape: Send + Sync + 'static {
         self.intersect(ray, t_max).is_some()
     }
 
-    /// [`Shape::occluded`] for the rays from one `origin` along each of `dirs` (the shadow
-    /// rays of one shading point): sets `done[i]` for every ray not yet `done` that is
-    /// occluded, with exactly the answers of `occluded` ray by ray. Override when the shared
-    /// origin saves work (spheres and planes compute their origin terms once).
-    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
-        debug_assert_eq!(dirs.len(), done.len());
-        for (d, done) in dirs.iter().zip(done) {
+    /// [`Shape::occluded`] for the rays of a bundle (the shadow rays of one shading point):
+    /// sets `done[i]` for every ray `i < bundle.len()` not yet `done` that is occluded, with
+    /// exactly the answers of `occluded` ray by ray. Override when the shared origin saves
+    /// work (spheres and planes compute their origin terms once and test the lanes in SIMD).
+    fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
+        for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
             if !*done {
-                *done = self.occluded(&Ray::new(origin, *d), t_max);
+                *done = self.occluded(&bundle.ray(i), t_max);
             }
         }
     }
@@ -136,11 +136,10 @@ pub trait ShapeSet: Send + Sync {
     }
 
     /// [`Shape::occluded_bundle`] over every primitive.
-    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
-        debug_assert_eq!(dirs.len(), done.len());
-        for (d, done) in dirs.iter().zip(done) {
+    fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
+        for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
             if !*done {
-                *done = self.occluded(&Ray::new(origin, *d), t_max);
+                *done = self.occluded(&bundle.ray(i), t_max);
             }
         }
     }
@@ -267,10 +266,10 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         self.shapes.iter().any(|s| s.occluded(ray, t_max))
     }
 
-    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
+    fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
         for s in &self.shapes {
-            s.occluded_bundle(origin, dirs, t_max, done);
-            if done.iter().all(|&d| d) {
+            s.occluded_bundle(bundle, t_max, done);
+            if bundle.all(done) {
                 break;
             }
         }

@@ -1,7 +1,9 @@
 //! Closest-hit and any-hit queries over all shape tables.
 
 use raystage_core::shape::{better, next_up};
-use raystage_core::{DVec3, Ray, ShapeHit, ShapeSet, SurfaceHit, TraversalCost};
+use raystage_core::{
+    LANES, LaneMask, Ray, RayBundle, ShapeHit, ShapeSet, SurfaceHit, TraversalCost,
+};
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -367,39 +369,39 @@ impl SceneGeometry {
         })
     }
 
-    /// [`SceneGeometry::occluded`] for the rays from `origin` along each of `dirs` (at most
-    /// 64): `out[i]` is whether ray `i` is occluded, exactly as ray by ray. Each table tests
-    /// the whole bundle at once, so origin terms are shared; with a top-level BVH the rays go
-    /// one by one.
-    pub fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, out: &mut [bool]) {
-        assert!(
-            dirs.len() == out.len() && dirs.len() <= 64,
-            "bundle of at most 64 rays"
-        );
+    /// [`SceneGeometry::occluded`] for the `active` rays of a bundle: lane `i` of the result
+    /// is whether ray `i` is occluded, exactly as ray by ray (false for inactive lanes and
+    /// lanes past `bundle.len()`). Each table tests the whole bundle at once, so origin terms
+    /// are shared; with a top-level BVH the rays go one by one.
+    #[must_use]
+    pub fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, active: &LaneMask) -> LaneMask {
+        let mut out = [false; LANES];
         if self.top.is_some() {
-            for (d, o) in dirs.iter().zip(out.iter_mut()) {
-                *o = self.occluded(&Ray::new(origin, *d), t_max);
+            for (i, o) in out.iter_mut().enumerate().take(bundle.len()) {
+                *o = active[i] && self.occluded(&bundle.ray(i), t_max);
             }
-            return;
+            return out;
         }
-        // Invalid rays are never occluded: mark them done so no table tests them.
-        let mut invalid = 0u64;
-        for (i, (d, o)) in dirs.iter().zip(out.iter_mut()).enumerate() {
-            let ok = Ray::new(origin, *d).is_valid();
-            *o = !ok;
-            invalid |= u64::from(!ok) << i;
+        // Invalid rays are never occluded, and inactive ones are not asked about: both start
+        // done so that no table tests them, and are cleared at the end.
+        let origin_ok = bundle.origin.is_finite();
+        let mut skip = [false; LANES];
+        for i in 0..LANES {
+            let d = bundle.dir(i);
+            let ok = origin_ok && d.is_finite() && d.length_squared() > 0.0;
+            skip[i] = !(ok && active[i]);
         }
+        out = skip;
         for set in &self.sets {
-            if out.iter().all(|&d| d) {
+            if bundle.all(&out) {
                 break;
             }
-            set.occluded_bundle(origin, dirs, t_max, out);
+            set.occluded_bundle(bundle, t_max, &mut out);
         }
-        for (i, o) in out.iter_mut().enumerate() {
-            if invalid >> i & 1 == 1 {
-                *o = false;
-            }
+        for i in 0..LANES {
+            out[i] &= !skip[i];
         }
+        out
     }
 
     /// Surface data of a hit without texture coordinates (cheaper for some shapes).

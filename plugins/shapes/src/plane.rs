@@ -2,7 +2,9 @@
 
 use raystage_core::float::gamma;
 use raystage_core::validate::check_point;
-use raystage_core::{DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
+use raystage_core::{
+    DVec2, DVec3, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit, UvKind, Validate,
+};
 use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
 use serde::{Deserialize, Serialize};
 
@@ -100,18 +102,14 @@ impl Shape for PlaneShape {
     }
 
     /// [`PlaneShape::intersect`] per ray with the origin's distance computed once.
-    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
-        debug_assert_eq!(dirs.len(), done.len());
-        let w = self.point - origin;
+    fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
+        let w = self.point - bundle.origin;
         let num = w.dot(self.n);
-        let num_err = gamma(4) * (self.point.abs() + origin.abs()).dot(self.n.abs());
+        let num_err = gamma(4) * (self.point.abs() + bundle.origin.abs()).dot(self.n.abs());
         if !(num.abs() > num_err) {
             return;
         }
-        for (d, done) in dirs.iter().zip(done.iter_mut()) {
-            let t = num / d.dot(self.n);
-            *done |= t > 0.0 && t < t_max;
-        }
+        plane_simd(self.n, num, bundle, t_max, done);
     }
 
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
@@ -126,6 +124,22 @@ impl Shape for PlaneShape {
             uv: DVec2::new(p.dot(self.t1), p.dot(self.t2)),
             uv_kind: UvKind::Planar,
         }
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`plane_lanes`] compiled for the widest SIMD the CPU has.
+    fn plane_simd(n: DVec3, num: f64, b: &RayBundle, t_max: f64, done: &mut LaneMask) => plane_lanes
+);
+
+/// The per-ray part of [`PlaneShape::occluded_bundle`] over every lane: `t = num / (d . n)`.
+#[inline(always)]
+fn plane_lanes(n: DVec3, num: f64, b: &RayBundle, t_max: f64, done: &mut LaneMask) {
+    let len = b.len();
+    for (i, done) in done.iter_mut().enumerate() {
+        let d = DVec3::new(b.x[i], b.y[i], b.z[i]);
+        let t = num / d.dot(n);
+        *done |= t > 0.0 && t < t_max && i < len;
     }
 }
 
@@ -155,6 +169,7 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use raystage_core::LANES;
     use raystage_core::float::offset_ray_origin;
 
     #[test]
@@ -210,7 +225,7 @@ mod tests {
         #[test]
         fn occluded_bundle_matches_per_ray(
             nx in -1.0f64..1.0, ny in -1.0f64..1.0, off in -1e3f64..1e3, on in proptest::bool::ANY,
-            dirs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 1..40),
+            dirs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 1..=LANES),
             t_max in 0.1f64..10.0,
         ) {
             let p = PlaneShape::try_new(&Plane {
@@ -220,8 +235,9 @@ mod tests {
             .unwrap();
             let origin = if on { DVec3::new(off, 0.0, 1.0) } else { DVec3::new(1.0, 2.0, 3.0 + off) };
             let dirs: Vec<DVec3> = dirs.iter().map(|&(x, y, z)| DVec3::new(x, y, z) * 5.0).collect();
-            let mut done = vec![false; dirs.len()];
-            p.occluded_bundle(origin, &dirs, t_max, &mut done);
+            let b = RayBundle::from_dirs(origin, &dirs);
+            let mut done = [false; LANES];
+            p.occluded_bundle(&b, t_max, &mut done);
             for (i, d) in dirs.iter().enumerate() {
                 prop_assert_eq!(done[i], p.occluded(&Ray::new(origin, *d), t_max), "ray {}", i);
             }

@@ -3,7 +3,9 @@
 
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
-use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
+use raystage_core::{
+    Aabb, DVec2, DVec3, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit, UvKind, Validate,
+};
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{
     BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
@@ -79,19 +81,16 @@ impl Sphere {
     /// per-ray test's roundings are about 1e-16 of them), no ray hits it. Non-finite input
     /// gives NaN or infinite distances, which never cull. One light's bundle from a point far
     /// from a sphere is rejected by this alone.
-    #[inline]
-    fn bundle_misses(&self, origin: DVec3, dirs: &[DVec3], t_max: f64) -> bool {
-        let Some((first, rest)) = dirs.split_first() else {
+    #[inline(always)]
+    fn bundle_misses(&self, b: &RayBundle, t_max: f64) -> bool {
+        if b.is_empty() {
             return true;
-        };
+        }
         if !(t_max <= 1.0) {
             return false;
         }
-        let (mut lo, mut hi) = (*first, *first);
-        for d in rest {
-            lo = lo.min(*d);
-            hi = hi.max(*d);
-        }
+        let origin = b.origin;
+        let (lo, hi) = b.dir_bounds();
         let c = (lo + hi) * 0.5;
         let r_box = ((hi - lo) * 0.5).length();
         let w = self.center - origin;
@@ -128,20 +127,10 @@ impl Shape for Sphere {
     }
 
     /// The same arithmetic as [`Sphere::intersect`], ray by ray, with the origin's terms
-    /// computed once and no early exits, so the loop runs in SIMD lanes (4-wide in the AVX2
-    /// copy chosen at run time; the same IEEE operations either way, so the same answers).
-    fn occluded_bundle(&self, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
-        debug_assert_eq!(dirs.len(), done.len());
-        if self.bundle_misses(origin, dirs, t_max) {
-            return;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is available (checked just above).
-            unsafe { occluded_bundle_avx2(self, origin, dirs, t_max, done) };
-            return;
-        }
-        occluded_bundle_lanes(self, origin, dirs, t_max, done);
+    /// computed once and no early exits, so the loop runs in SIMD lanes (4- or 8-wide in the
+    /// copies chosen at run time; the same IEEE operations either way, so the same answers).
+    fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
+        occluded_bundle_simd(self, bundle, t_max, done);
     }
 
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
@@ -175,32 +164,33 @@ impl Shape for Sphere {
     }
 }
 
-/// [`Sphere::occluded_bundle`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn occluded_bundle_avx2(
-    s: &Sphere,
-    origin: DVec3,
-    dirs: &[DVec3],
-    t_max: f64,
-    done: &mut [bool],
-) {
-    occluded_bundle_lanes(s, origin, dirs, t_max, done);
+raystage_core::simd_dispatch!(
+    /// [`culled_bundle_lanes`] compiled for the widest SIMD the CPU has.
+    fn occluded_bundle_simd(s: &Sphere, b: &RayBundle, t_max: f64, done: &mut LaneMask) => culled_bundle_lanes
+);
+
+/// [`Sphere::bundle_misses`], then [`occluded_bundle_lanes`] unless it culled.
+#[inline(always)]
+fn culled_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, done: &mut LaneMask) {
+    if !s.bundle_misses(b, t_max) {
+        occluded_bundle_lanes(s, b, t_max, done);
+    }
 }
 
 /// The bundle loop of [`Sphere::occluded_bundle`]: [`Sphere::intersect`]'s operations in the
-/// same order, branch-free.
+/// same order, branch-free, over every lane (lanes past `len` compute filler and are masked).
 #[inline(always)]
-fn occluded_bundle_lanes(s: &Sphere, origin: DVec3, dirs: &[DVec3], t_max: f64, done: &mut [bool]) {
-    let f = origin - s.center;
+fn occluded_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, done: &mut LaneMask) {
+    let f = b.origin - s.center;
     let r = s.radius;
     let ff = f.length_squared();
     let r2 = r * r;
     let away_ok = !(ff > r2);
     let c = ff - r2;
     let k = 2.0 * gamma(8) * gamma(8) * (ff + r2);
-    for (d, done) in dirs.iter().zip(done.iter_mut()) {
-        let d = *d;
+    let len = b.len();
+    for (i, done) in done.iter_mut().enumerate() {
+        let d = DVec3::new(b.x[i], b.y[i], b.z[i]);
         let b2 = f.dot(d);
         let a = d.length_squared();
         let inv_a = 1.0 / a;
@@ -217,7 +207,7 @@ fn occluded_bundle_lanes(s: &Sphere, origin: DVec3, dirs: &[DVec3], t_max: f64, 
         let (lo, hi) = (t0.min(t1), t0.max(t1));
         let t = if lo > 0.0 && lo * lo > t_err2 { lo } else { hi };
         let hit = (away_ok || !(b2 > 0.0)) && disc >= 0.0 && t > 0.0 && t * t > t_err2 && t < t_max;
-        *done |= hit;
+        *done |= hit & (i < len);
     }
 }
 
@@ -261,6 +251,7 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use raystage_core::LANES;
     use raystage_core::float::offset_ray_origin;
 
     fn unit_dir(theta: f64, phi: f64) -> DVec3 {
@@ -380,13 +371,14 @@ mod tests {
                 })
                 .collect();
             let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
-            if s.bundle_misses(origin, &dirs, t_max) {
+            let b = RayBundle::from_dirs(origin, &dirs);
+            if s.bundle_misses(&b, t_max) {
                 culled += 1;
             } else {
                 kept += 1;
             }
-            let mut done = vec![false; dirs.len()];
-            s.occluded_bundle(origin, &dirs, t_max, &mut done);
+            let mut done = [false; LANES];
+            s.occluded_bundle(&b, t_max, &mut done);
             for (d, got) in dirs.iter().zip(&done) {
                 let want = s.occluded(&Ray::new(origin, *d), t_max);
                 assert_eq!(*got, want);
@@ -406,7 +398,7 @@ mod tests {
         fn occluded_bundle_matches_per_ray(
             scale_exp in -3.0f64..5.0, cx in -1e3f64..1e3,
             theta in 0.01f64..3.13, phi in 0.0f64..std::f64::consts::TAU,
-            where_ in 0u8..3, dirs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.01f64..4.0), 1..40),
+            where_ in 0u8..3, dirs in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.01f64..4.0), 1..=LANES),
             t_max in 0.1f64..10.0,
         ) {
             let r = 10f64.powf(scale_exp);
@@ -431,15 +423,17 @@ mod tests {
                 })
                 .collect();
             let t_max = if where_ == 0 && t_max > 5.0 { 1.0 - 1e-9 } else { t_max };
-            let mut done = vec![false; dirs.len()];
-            s.occluded_bundle(origin, &dirs, t_max, &mut done);
-            let mut lanes = vec![false; dirs.len()];
-            occluded_bundle_lanes(&s, origin, &dirs, t_max, &mut lanes);
+            let b = RayBundle::from_dirs(origin, &dirs);
+            let mut done = [false; LANES];
+            s.occluded_bundle(&b, t_max, &mut done);
+            let mut lanes = [false; LANES];
+            occluded_bundle_lanes(&s, &b, t_max, &mut lanes);
             for (i, d) in dirs.iter().enumerate() {
                 let want = s.occluded(&Ray::new(origin, *d), t_max);
                 prop_assert_eq!(done[i], want, "ray {}", i);
                 prop_assert_eq!(lanes[i], want, "ray {} (portable copy)", i);
             }
+            prop_assert!(done[dirs.len()..].iter().all(|&d| !d), "lanes past the bundle stay clear");
         }
     }
 }

@@ -14,6 +14,11 @@ use raystage_core::{
     DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Sampler, Surface, SurfaceHit,
 };
 
+mod light_lanes;
+
+use light_lanes::{LightLanes, LightSetup, light_lanes};
+use raystage_core::LANES;
+
 use super::lights::Lights;
 use super::link::Shading;
 use crate::stage::PlanInput;
@@ -212,6 +217,14 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     tile.counters.add(&counters);
 }
 
+/// A light's running estimate: the sum of its samples and their range.
+#[derive(Clone, Copy)]
+struct LightSum {
+    sum: f64,
+    lo: f64,
+    hi: f64,
+}
+
 /// Shadow rays test `0 < t < 1 - 2^-30` of the segment to the light (pbrt's shadow epsilon,
 /// relative): a light lying exactly on a surface is not shadowed by that surface.
 pub const SHADOW_T_MAX: f64 = 1.0 - 1.0 / (1u64 << 30) as f64;
@@ -368,21 +381,7 @@ impl Shader<'_> {
                 b += light.color * light.intensity * self.light_sample(s, d, light, false, st);
                 continue;
             }
-            let n0 = 15;
-            let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, 0.0f64);
-            self.light_samples(s, d, light, n0, soft, st, |v| {
-                sum += v;
-                lo = lo.min(v);
-                hi = hi.max(v);
-            });
-            let mut extra = 0u32;
-            if soft && hi > lo {
-                // The original's (int)(1000 * diff^4 / diff).
-                let diff = hi - lo;
-                extra = (1000.0 * diff * diff * diff) as u32;
-            }
-            self.light_samples(s, d, light, extra, true, st, |v| sum += v);
-            b += light.color * light.intensity * (sum / f64::from(n0 + extra));
+            b += light.color * light.intensity * self.area_light(s, d, light, soft, st);
         }
         b
     }
@@ -399,81 +398,106 @@ impl Shader<'_> {
         }
     }
 
-    /// `n` light samples, each value passed to `each` in order: the same values as `n` calls
-    /// of [`Shader::light_sample`], with the shadow rays tested in bundles that share their
-    /// origin (one per side of the surface), so the shapes compute origin terms once.
+    /// The legacy adaptive estimate of one light (section 4.5): 15 samples, then
+    /// `floor(1000 diff^3)` more where they differ by `diff` (soft shadows only), averaged.
+    /// Each sample has the value [`Shader::light_sample`] would give it; they are computed
+    /// [`LANES`] at a time in SIMD lanes ([`light_lanes`]) with the shadow rays tested in
+    /// bundles that share their origin (one per side of the surface), so the shapes compute
+    /// origin terms once.
     // Not inlined: its bundles (about 1.5 KB) must not sit in the frames of the reflection
     // recursion (recursion 1000 has to fit a 2 MiB thread stack).
-    #[allow(clippy::too_many_arguments)]
     #[inline(never)]
-    fn light_samples(
+    fn area_light(
         &self,
         s: &SurfaceHit,
         d: DVec3,
         light: &Light,
-        n: u32,
-        random: bool,
+        soft: bool,
         st: &mut SampleState<'_>,
-        mut each: impl FnMut(f64),
-    ) {
-        const CHUNK: usize = 16;
-        if n == 0 {
-            return;
-        }
-        let c = s.n.dot(d);
+    ) -> f64 {
         // offset_ray_origin depends on the direction only through the sign of w . n.
-        let origins = [
-            offset_ray_origin(s.p, s.p_error, s.n, s.n),
-            offset_ray_origin(s.p, s.p_error, s.n, -s.n),
-        ];
+        let setup = LightSetup {
+            p: s.p,
+            n: s.n,
+            shading_n: s.shading_n,
+            c: s.n.dot(d),
+            origins: [
+                offset_ray_origin(s.p, s.p_error, s.n, s.n),
+                offset_ray_origin(s.p, s.p_error, s.n, -s.n),
+            ],
+            position: light.position,
+            radius: light.radius,
+            random: soft,
+        };
+        let mut lanes = LightLanes::new(&setup);
+        let n0 = 15;
+        let mut acc = LightSum {
+            sum: 0.0,
+            lo: f64::INFINITY,
+            hi: 0.0,
+        };
+        self.light_samples(&setup, &mut lanes, n0, st, &mut acc);
+        let mut extra = 0u32;
+        if soft && acc.hi > acc.lo {
+            // The original's (int)(1000 * diff^4 / diff).
+            let diff = acc.hi - acc.lo;
+            extra = (1000.0 * diff * diff * diff) as u32;
+        }
+        self.light_samples(&setup, &mut lanes, extra, st, &mut acc);
+        acc.sum / f64::from(n0 + extra)
+    }
+
+    /// `n` more samples of `setup`'s light, added to `acc` one by one in order.
+    #[inline(always)]
+    fn light_samples(
+        &self,
+        setup: &LightSetup,
+        lanes: &mut LightLanes,
+        n: u32,
+        st: &mut SampleState<'_>,
+        acc: &mut LightSum,
+    ) {
+        let LightSum {
+            mut sum,
+            mut lo,
+            mut hi,
+        } = *acc;
+        let mut u = [[0.0; LANES]; 3];
         let mut left = n as usize;
         while left > 0 {
-            let m = left.min(CHUNK);
+            let m = left.min(LANES);
             left -= m;
-            let mut dot = [0.0f64; CHUNK];
-            let mut to_light = [DVec3::ZERO; CHUNK];
-            // Per sample: 0 = not cast, 1 + k = ray k of bundle side 0, ... side 1.
-            let mut slot = [(0u8, 0u8); CHUNK];
-            let mut dirs = [[DVec3::ZERO; CHUNK]; 2];
-            let mut len = [0usize; 2];
-            for j in 0..m {
-                st.counters.light_samples += 1;
-                let target = Self::light_target(light, random, st);
-                let tl = target - s.p;
-                let dt = s.shading_n.dot(tl);
-                to_light[j] = tl;
-                dot[j] = dt;
-                if (dt < 0.0) == (c < 0.0) {
-                    continue; // the light is on the other side from the viewer
-                }
-                let side = usize::from(tl.dot(s.n) < 0.0);
-                dirs[side][len[side]] = target - origins[side];
-                slot[j] = (1, side as u8 * CHUNK as u8 + len[side] as u8);
-                len[side] += 1;
-                st.counters.shadow_rays += 1;
+            if setup.random {
+                let [x, y, z] = &mut u;
+                st.rng.get().next_3d_lanes(m, x, y, z);
             }
-            let mut blocked = [[false; CHUNK]; 2];
-            for side in 0..2 {
-                if len[side] > 0 {
-                    self.geometry.occluded_bundle(
-                        origins[side],
-                        &dirs[side][..len[side]],
-                        SHADOW_T_MAX,
-                        &mut blocked[side][..len[side]],
-                    );
+            light_lanes(setup, m, &u, lanes);
+            st.counters.light_samples += m as u64;
+            st.counters.shadow_rays += lanes.cast as u64;
+            let mut blocked = [[false; LANES]; 2];
+            for ((blocked, bundle), active) in
+                blocked.iter_mut().zip(&lanes.bundles).zip(&lanes.active)
+            {
+                if active.iter().any(|&a| a) {
+                    *blocked = self.geometry.occluded_bundle(bundle, SHADOW_T_MAX, active);
                 }
             }
-            for j in 0..m {
-                let (cast, k) = slot[j];
-                let k = k as usize;
-                let v = if cast == 0 || blocked[k / CHUNK][k % CHUNK] {
+            let mut v = [0.0; LANES];
+            for j in 0..LANES {
+                v[j] = if blocked[0][j] | blocked[1][j] {
                     0.0
                 } else {
-                    lambert(dot[j], to_light[j])
+                    lanes.value[j]
                 };
-                each(v);
+            }
+            // In order: the sum is the original's running sum.
+            for &v in &v[..m] {
+                sum += v;
+                lo = lo.min(v);
+                hi = hi.max(v);
             }
         }
+        *acc = LightSum { sum, lo, hi };
     }
 
     /// One light sample with its own shadow ray: the point-light path (the soft-shadow
@@ -549,7 +573,7 @@ impl Shader<'_> {
 
 /// The Lambert factor `|n . l| / |l|` of an unoccluded light sample, from `dot = n . l`;
 /// 0 for a degenerate (zero or non-finite) `to_light`.
-#[inline]
+#[inline(always)]
 fn lambert(dot: f64, to_light: DVec3) -> f64 {
     let len = to_light.length();
     if len > 0.0 && len.is_finite() {

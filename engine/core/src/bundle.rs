@@ -1,0 +1,184 @@
+//! Ray bundles: up to [`LANES`] rays sharing one origin, their directions stored as a
+//! structure of arrays so that shapes test them in SIMD lanes with the origin's terms computed
+//! once (the shadow rays of one shading point toward one light).
+
+use crate::{DVec3, Ray};
+
+/// Rays per bundle. Lane loops run over all of them (a fixed trip count vectorises without a
+/// remainder loop); lanes at or past [`RayBundle::len`] hold finite filler and are ignored.
+pub const LANES: usize = 16;
+
+/// Per-lane flags of a bundle query: `true` = this ray is settled (occluded, or not to be
+/// tested).
+pub type LaneMask = [bool; LANES];
+
+/// Rays `origin + t * dir(i)` for `i < len`.
+#[derive(Clone, Debug)]
+pub struct RayBundle {
+    /// The shared origin.
+    pub origin: DVec3,
+    /// Direction components by lane.
+    pub x: [f64; LANES],
+    /// See `x`.
+    pub y: [f64; LANES],
+    /// See `x`.
+    pub z: [f64; LANES],
+    len: usize,
+    /// A box declared to contain every direction ([`RayBundle::declare_bounds`]).
+    bounds: Option<(DVec3, DVec3)>,
+}
+
+impl RayBundle {
+    /// A bundle of `len` rays from `origin` whose directions the caller writes into `x`, `y`
+    /// and `z` (all lanes start as zero).
+    #[inline]
+    #[must_use]
+    pub fn new(origin: DVec3, len: usize) -> Self {
+        debug_assert!(len <= LANES, "at most {LANES} rays per bundle");
+        Self {
+            origin,
+            x: [0.0; LANES],
+            y: [0.0; LANES],
+            z: [0.0; LANES],
+            len: len.min(LANES),
+            bounds: None,
+        }
+    }
+
+    /// Reuses the bundle for `len` rays from `origin` (the directions and declared bounds
+    /// stay as they were).
+    #[inline]
+    pub fn reset(&mut self, origin: DVec3, len: usize) {
+        debug_assert!(len <= LANES, "at most {LANES} rays per bundle");
+        self.origin = origin;
+        self.len = len.min(LANES);
+    }
+
+    /// Declares a box `(min, max)` that contains every direction below `len`, exactly (not
+    /// up to rounding), now and after later [`RayBundle::reset`]s: the caller knows it
+    /// without looking at the lanes (light points drawn from a cube), and
+    /// [`RayBundle::dir_bounds`] then returns it instead of reducing the lanes.
+    #[inline]
+    pub fn declare_bounds(&mut self, lo: DVec3, hi: DVec3) {
+        self.bounds = Some((lo, hi));
+    }
+
+    /// A bundle from a list of directions (at most [`LANES`]).
+    #[must_use]
+    pub fn from_dirs(origin: DVec3, dirs: &[DVec3]) -> Self {
+        let mut b = Self::new(origin, dirs.len());
+        for (i, d) in dirs.iter().take(LANES).enumerate() {
+            b.set_dir(i, *d);
+        }
+        b
+    }
+
+    /// Rays in the bundle.
+    #[inline]
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No rays.
+    #[inline]
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Direction of lane `i`.
+    #[inline]
+    #[must_use]
+    pub fn dir(&self, i: usize) -> DVec3 {
+        DVec3::new(self.x[i], self.y[i], self.z[i])
+    }
+
+    /// Sets the direction of lane `i`.
+    #[inline]
+    pub fn set_dir(&mut self, i: usize, d: DVec3) {
+        self.x[i] = d.x;
+        self.y[i] = d.y;
+        self.z[i] = d.z;
+    }
+
+    /// Ray of lane `i`.
+    #[inline]
+    #[must_use]
+    pub fn ray(&self, i: usize) -> Ray {
+        Ray::new(self.origin, self.dir(i))
+    }
+
+    /// A box `(min, max)` containing the directions below `len`: the declared one, else their
+    /// bounds (`f64::min`: NaN components are ignored; `(inf, -inf)` when empty).
+    #[inline(always)]
+    #[must_use]
+    pub fn dir_bounds(&self) -> (DVec3, DVec3) {
+        if let Some(b) = self.bounds {
+            debug_assert!(
+                (0..self.len).all(|i| {
+                    let d = self.dir(i);
+                    !(d.cmplt(b.0).any() || d.cmpgt(b.1).any())
+                }),
+                "a direction lies outside the declared bounds"
+            );
+            return b;
+        }
+        let (x0, x1) = masked_min_max(&self.x, self.len);
+        let (y0, y1) = masked_min_max(&self.y, self.len);
+        let (z0, z1) = masked_min_max(&self.z, self.len);
+        (DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1))
+    }
+
+    /// Whether every lane below `len` is set in `mask`.
+    #[inline]
+    #[must_use]
+    pub fn all(&self, mask: &LaneMask) -> bool {
+        mask[..self.len].iter().all(|&m| m)
+    }
+}
+
+#[inline(always)]
+fn masked_min_max(v: &[f64; LANES], len: usize) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; LANES];
+    let mut hi = [f64::NEG_INFINITY; LANES];
+    for i in 0..LANES {
+        if i < len {
+            lo[i] = v[i];
+            hi[i] = v[i];
+        }
+    }
+    let mut w = LANES / 2;
+    while w > 0 {
+        for i in 0..w {
+            lo[i] = lo[i].min(lo[i + w]);
+            hi[i] = hi[i].max(hi[i + w]);
+        }
+        w /= 2;
+    }
+    (lo[0], hi[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dir_bounds_cover_the_rays_below_len_only() {
+        let dirs: Vec<DVec3> = (0..LANES)
+            .map(|i| DVec3::new(i as f64, -(i as f64), (i as f64 - 5.0).abs()))
+            .collect();
+        for len in 1..=LANES {
+            let mut b = RayBundle::from_dirs(DVec3::ZERO, &dirs);
+            b.reset(DVec3::ZERO, len);
+            let (lo, hi) = b.dir_bounds();
+            let mut want = (dirs[0], dirs[0]);
+            for d in &dirs[1..len] {
+                want = (want.0.min(*d), want.1.max(*d));
+            }
+            assert_eq!((lo, hi), want, "len {len}");
+        }
+        let (lo, hi) = RayBundle::new(DVec3::ZERO, 0).dir_bounds();
+        assert_eq!((lo, hi), (DVec3::INFINITY, DVec3::NEG_INFINITY));
+    }
+}
