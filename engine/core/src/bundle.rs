@@ -25,7 +25,35 @@ pub struct RayBundle {
     pub z: [f64; LANES],
     len: usize,
     /// A box declared to contain every direction ([`RayBundle::declare_bounds`]).
-    bounds: Option<(DVec3, DVec3)>,
+    bounds: Option<DirBox>,
+}
+
+/// A box of directions with its centre and half-diagonal (the radius of a ball around the
+/// centre that holds the box).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirBox {
+    /// Lower corner.
+    pub lo: DVec3,
+    /// Upper corner.
+    pub hi: DVec3,
+    /// `(lo + hi) / 2`.
+    pub centre: DVec3,
+    /// `|hi - lo| / 2`.
+    pub radius: f64,
+}
+
+impl DirBox {
+    /// The box `lo..hi` with its centre and half-diagonal.
+    #[inline(always)]
+    #[must_use]
+    pub fn new(lo: DVec3, hi: DVec3) -> Self {
+        Self {
+            lo,
+            hi,
+            centre: (lo + hi) * 0.5,
+            radius: ((hi - lo) * 0.5).length(),
+        }
+    }
 }
 
 impl RayBundle {
@@ -57,10 +85,10 @@ impl RayBundle {
     /// Declares a box `(min, max)` that contains every direction below `len`, exactly (not
     /// up to rounding), now and after later [`RayBundle::reset`]s: the caller knows it
     /// without looking at the lanes (light points drawn from a cube), and
-    /// [`RayBundle::dir_bounds`] then returns it instead of reducing the lanes.
+    /// [`RayBundle::dir_box`] then returns it instead of reducing the lanes.
     #[inline]
     pub fn declare_bounds(&mut self, lo: DVec3, hi: DVec3) {
-        self.bounds = Some((lo, hi));
+        self.bounds = Some(DirBox::new(lo, hi));
     }
 
     /// A bundle from a list of directions (at most [`LANES`]).
@@ -109,16 +137,16 @@ impl RayBundle {
         Ray::new(self.origin, self.dir(i))
     }
 
-    /// A box `(min, max)` containing the directions below `len`: the declared one, else their
-    /// bounds (`f64::min`: NaN components are ignored; `(inf, -inf)` when empty).
+    /// A box containing the directions below `len`: the declared one, else their bounds
+    /// (`f64::min`: NaN components are ignored; `lo = inf, hi = -inf` when empty).
     #[inline(always)]
     #[must_use]
-    pub fn dir_bounds(&self) -> (DVec3, DVec3) {
+    pub fn dir_box(&self) -> DirBox {
         if let Some(b) = self.bounds {
             debug_assert!(
                 (0..self.len).all(|i| {
                     let d = self.dir(i);
-                    !(d.cmplt(b.0).any() || d.cmpgt(b.1).any())
+                    !(d.cmplt(b.lo).any() || d.cmpgt(b.hi).any())
                 }),
                 "a direction lies outside the declared bounds"
             );
@@ -127,14 +155,22 @@ impl RayBundle {
         let (x0, x1) = masked_min_max(&self.x, self.len);
         let (y0, y1) = masked_min_max(&self.y, self.len);
         let (z0, z1) = masked_min_max(&self.z, self.len);
-        (DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1))
+        DirBox::new(DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1))
     }
 
     /// Whether every lane below `len` is set in `mask`.
     #[inline]
     #[must_use]
     pub fn all(&self, mask: &LaneMask) -> bool {
-        mask[..self.len].iter().all(|&m| m)
+        // The 16 flags as the bytes of one integer (`bool` is 0 or 1): no loop, no branch.
+        const { assert!(LANES == 16) };
+        let v = u128::from_le_bytes(mask.map(u8::from));
+        let want = if self.len == 0 {
+            0
+        } else {
+            u128::from_le_bytes([1; 16]) & (u128::MAX >> (8 * (LANES - self.len)))
+        };
+        v & want == want
     }
 }
 
@@ -164,6 +200,20 @@ mod tests {
     use super::*;
 
     #[test]
+    fn all_looks_at_the_lanes_below_len_only() {
+        for len in 0..=LANES {
+            let b = RayBundle::new(DVec3::ZERO, len);
+            for lane in 0..LANES {
+                let mut mask = [true; LANES];
+                mask[lane] = false;
+                assert_eq!(b.all(&mask), lane >= len, "len {len} lane {lane}");
+            }
+            assert!(b.all(&[true; LANES]));
+            assert_eq!(b.all(&[false; LANES]), len == 0);
+        }
+    }
+
+    #[test]
     fn dir_bounds_cover_the_rays_below_len_only() {
         let dirs: Vec<DVec3> = (0..LANES)
             .map(|i| DVec3::new(i as f64, -(i as f64), (i as f64 - 5.0).abs()))
@@ -171,14 +221,14 @@ mod tests {
         for len in 1..=LANES {
             let mut b = RayBundle::from_dirs(DVec3::ZERO, &dirs);
             b.reset(DVec3::ZERO, len);
-            let (lo, hi) = b.dir_bounds();
+            let bx = b.dir_box();
             let mut want = (dirs[0], dirs[0]);
             for d in &dirs[1..len] {
                 want = (want.0.min(*d), want.1.max(*d));
             }
-            assert_eq!((lo, hi), want, "len {len}");
+            assert_eq!((bx.lo, bx.hi), want, "len {len}");
         }
-        let (lo, hi) = RayBundle::new(DVec3::ZERO, 0).dir_bounds();
-        assert_eq!((lo, hi), (DVec3::INFINITY, DVec3::NEG_INFINITY));
+        let bx = RayBundle::new(DVec3::ZERO, 0).dir_box();
+        assert_eq!((bx.lo, bx.hi), (DVec3::INFINITY, DVec3::NEG_INFINITY));
     }
 }

@@ -73,14 +73,18 @@ impl Sphere {
 }
 
 impl Sphere {
-    /// Whether no ray of a shadow-ray bundle can hit: the segments `origin + t d`,
-    /// `0 < t < t_max <= 1` (to the light points), all lie in the capsule of radius `r_box`
-    /// (the half-diagonal of the directions' box) around `[origin, origin + c]` (`c` the box
-    /// centre), since `|t d - t c| <= r_box`. If the sphere is farther from that axis segment
-    /// than its radius plus `r_box`, with a margin of 1e-9 of the magnitudes involved (the
-    /// per-ray test's roundings are about 1e-16 of them), no ray hits it. Non-finite input
-    /// gives NaN or infinite distances, which never cull. One light's bundle from a point far
-    /// from a sphere is rejected by this alone.
+    /// Whether no ray of a shadow-ray bundle can hit. The segments `origin + t d`,
+    /// `0 < t < t_max <= 1` (to the light points), have `|d - c| <= r_box` (`c` the centre of
+    /// the directions' box, `r_box` its half-diagonal), so the point at `t` lies within
+    /// `t r_box` of `origin + t c`: inside a cone from the origin. The sphere is missed if
+    /// `g(t) = |w - t c| - t r_box > radius` for every `t` in `[0, 1]` (`w` its centre from
+    /// the origin); `g` is convex, and its minimum is at an end or where `g' = 0`, which is
+    /// `t* = s0 + r_box h / (k |c|)` with value `h k / |c| - s0 r_box` (`s0 c` the foot of `w`
+    /// on the axis, `h` the distance to it, `k = sqrt(|c|^2 - r_box^2)`). Wide cones
+    /// (`|c| <= 2 r_box`) use the capsule `|w - t c| > radius + r_box` instead. Culling needs
+    /// a margin of 1e-9 of the magnitudes involved (the per-ray test's roundings are about
+    /// 1e-16 of them). Non-finite input gives NaN, which never culls. One light's bundle from
+    /// a point not next to a sphere is rejected by this alone; so is one leaving the sphere.
     #[inline(always)]
     fn bundle_misses(&self, b: &RayBundle, t_max: f64) -> bool {
         if b.is_empty() {
@@ -90,23 +94,47 @@ impl Sphere {
             return false;
         }
         let origin = b.origin;
-        let (lo, hi) = b.dir_bounds();
-        let c = (lo + hi) * 0.5;
-        let r_box = ((hi - lo) * 0.5).length();
+        let bx = b.dir_box();
+        let (c, r_box) = (bx.centre, bx.radius);
         let w = self.center - origin;
         let cc = c.length_squared();
-        let s = if cc > 0.0 {
-            (w.dot(c) / cc).clamp(0.0, 1.0)
+        let l = cc.sqrt();
+        let clearance = if l > 2.0 * r_box {
+            let s0 = w.dot(c) / cc;
+            let h = (w - c * s0).length();
+            let k = (cc - r_box * r_box).sqrt();
+            let t_star = s0 + r_box * h / (k * l);
+            if t_star <= 0.0 {
+                w.length()
+            } else if t_star >= 1.0 {
+                (w - c).length() - r_box
+            } else {
+                h * k / l - s0 * r_box
+            }
         } else {
-            0.0
+            let s = if cc > 0.0 {
+                (w.dot(c) / cc).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (w - c * s).length() - r_box
         };
-        let dist = (w - c * s).length();
         let scale = origin.abs().max_element()
             + self.center.abs().max_element()
             + c.abs().max_element()
             + self.radius
             + r_box;
-        dist > self.radius + r_box + 1e-9 * scale
+        if clearance > self.radius + 1e-9 * scale {
+            return true;
+        }
+        // Leaving the sphere from outside (shadow rays from a point on it): the per-ray test
+        // rejects a ray when `|f|^2 > r^2` and `f . d > 0` (`f = -w`, computed alike), and
+        // every `f . d` is at least `f . c - |f| r_box`, which the margin keeps clear of its
+        // rounding (about 3e-16 |f| |d|).
+        let f = origin - self.center;
+        let ff = f.length_squared();
+        let fl = ff.sqrt();
+        ff > self.radius * self.radius && f.dot(c) - fl * r_box > 1e-9 * fl * (l + r_box)
     }
 }
 
@@ -367,6 +395,65 @@ mod tests {
             let dirs: Vec<DVec3> = (0..16)
                 .map(|_| {
                     light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * h
+                        - origin
+                })
+                .collect();
+            let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
+            let b = RayBundle::from_dirs(origin, &dirs);
+            if s.bundle_misses(&b, t_max) {
+                culled += 1;
+            } else {
+                kept += 1;
+            }
+            let mut done = [false; LANES];
+            s.occluded_bundle(&b, t_max, &mut done);
+            for (d, got) in dirs.iter().zip(&done) {
+                let want = s.occluded(&Ray::new(origin, *d), t_max);
+                assert_eq!(*got, want);
+                hits += usize::from(want);
+            }
+        }
+        assert!(
+            culled > 1000 && kept > 1000 && hits > 1000,
+            "{culled} {kept} {hits}"
+        );
+    }
+
+    /// Light-sample bundles leaving a point on the sphere (its spawned shadow-ray origin on
+    /// either side), toward cubes around the tangent plane: culled or not, the bundle answers
+    /// equal the per-ray answers, and both outcomes occur.
+    #[test]
+    fn bundles_leaving_the_sphere_match_per_ray() {
+        let mut seed = 777u64;
+        let mut u = move || {
+            seed = raystage_core::sampling::mix64(seed.wrapping_add(1));
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut culled, mut kept, mut hits) = (0, 0, 0);
+        for _ in 0..20000 {
+            let r = 10f64.powf(u() * 4.0 - 2.0);
+            let s = Sphere {
+                center: DVec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 100.0 * r,
+                radius: r,
+            };
+            let n = unit_dir(u() * 3.1 + 0.02, u() * std::f64::consts::TAU);
+            let hit = Ray::new(s.center + n * 3.0 * r, -n);
+            let Some(h) = s.intersect(&hit, f64::INFINITY) else {
+                continue;
+            };
+            let sh = s.surface(&hit, &h);
+            // A light above the tangent plane, grazing it, or below it.
+            let t = unit_dir(u() * 3.1 + 0.02, u() * std::f64::consts::TAU);
+            let tangent = (t - n * t.dot(n)).normalize();
+            let elevation = (u() - 0.3) * 0.4;
+            let dist = r * (2.0 + 20.0 * u());
+            let light = sh.p + (tangent + n * elevation).normalize() * dist;
+            let half = dist * 0.05 * u();
+            let side = if u() < 0.8 { sh.n } else { -sh.n };
+            let origin = offset_ray_origin(sh.p, sh.p_error, sh.n, side);
+            let dirs: Vec<DVec3> = (0..LANES)
+                .map(|_| {
+                    light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * half
                         - origin
                 })
                 .collect();

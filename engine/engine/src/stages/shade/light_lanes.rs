@@ -111,6 +111,7 @@ mod tests {
     /// the declared bundle bounds hold every direction (also for cube points at 0 and just
     /// below 1, the extremes of the draws).
     #[test]
+    #[allow(clippy::needless_range_loop)] // lane j of several arrays
     fn lanes_match_the_scalar_formulas_and_stay_in_the_declared_box() {
         let mut rng = SampleStream::new(5, 6, 7);
         let mut r = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
@@ -167,7 +168,8 @@ mod tests {
                     for s in 0..2 {
                         let d = l.bundles[s].dir(j);
                         assert_eq!(d, target - setup.origins[s]);
-                        let (lo, hi) = l.bundles[s].dir_bounds();
+                        let bx = l.bundles[s].dir_box();
+                        let (lo, hi) = (bx.lo, bx.hi);
                         assert!(
                             d.cmpge(lo).all() && d.cmple(hi).all(),
                             "case {case} lane {j}: {d} outside {lo}..{hi}"
