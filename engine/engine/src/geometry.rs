@@ -2,7 +2,7 @@
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
-    LANES, LaneMask, Ray, RayBundle, ShapeHit, ShapeSet, SurfaceHit, TraversalCost,
+    DVec3, LANES, LaneMask, Ray, RayBundle, ShapeHit, ShapeSet, SurfaceHit, TraversalCost,
 };
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
@@ -384,13 +384,7 @@ impl SceneGeometry {
         }
         // Invalid rays are never occluded, and inactive ones are not asked about: both start
         // done so that no table tests them, and are cleared at the end.
-        let origin_ok = bundle.origin.is_finite();
-        let mut skip = [false; LANES];
-        for i in 0..LANES {
-            let d = bundle.dir(i);
-            let ok = origin_ok && d.is_finite() && d.length_squared() > 0.0;
-            skip[i] = !(ok && active[i]);
-        }
+        let skip = skipped_lanes(bundle, active);
         out = skip;
         for set in &self.sets {
             if bundle.all(&out) {
@@ -415,4 +409,22 @@ impl SceneGeometry {
     pub fn surface(&self, ray: &Ray, hit: &SceneHit) -> SurfaceHit {
         self.sets[hit.set as usize].surface(hit.prim, ray, &hit.hit)
     }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`skipped_lanes_of`] compiled for the widest SIMD the CPU has.
+    fn skipped_lanes(bundle: &RayBundle, active: &LaneMask) -> LaneMask => skipped_lanes_of
+);
+
+/// Lanes a bundle query leaves out: inactive ones and invalid rays ([`Ray::is_valid`]).
+#[inline(always)]
+fn skipped_lanes_of(bundle: &RayBundle, active: &LaneMask) -> LaneMask {
+    let origin_ok = bundle.origin.is_finite();
+    let mut skip = [false; LANES];
+    for (i, skip) in skip.iter_mut().enumerate() {
+        let d = DVec3::new(bundle.x[i], bundle.y[i], bundle.z[i]);
+        let ok = d.is_finite() & (d.length_squared() > 0.0);
+        *skip = !(ok & origin_ok & active[i]);
+    }
+    skip
 }
