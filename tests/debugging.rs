@@ -343,3 +343,22 @@ fn stats_json_reports_timings_and_counters() {
             .any(|t| t["stage"] == "shade")
     );
 }
+
+#[test]
+fn leaving_out_the_error_estimate_keeps_the_image() {
+    let run = |no_error_estimate: bool| {
+        let mut e = engine_with(&scene("test/random-soft.ron"));
+        e.settings_mut().output = None;
+        e.set_modes(Modes {
+            no_error_estimate,
+            ..Modes::default()
+        });
+        let r = e.run().unwrap();
+        (r.error, e.resources().get::<Film>().unwrap().clone())
+    };
+    let (with, film) = run(false);
+    let (without, same) = run(true);
+    assert!(with.is_some(), "the estimate is made by default");
+    assert!(without.is_none(), "left out on request");
+    assert_eq!(film, same, "the image does not depend on it");
+}

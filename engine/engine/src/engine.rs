@@ -537,7 +537,9 @@ impl Engine {
                 randomisation: self.settings.randomisation,
             });
             let pass_start = Instant::now();
-            let (film, t, c, capture, pass_stats) = self.run_tiles(tile_stages, film_from);
+            let estimate = progressive.is_some() || !self.modes.no_error_estimate;
+            let (film, t, c, capture, pass_stats) =
+                self.run_tiles(tile_stages, film_from, estimate);
             pass += 1;
             for (a, b) in times.iter_mut().zip(t) {
                 *a += b;

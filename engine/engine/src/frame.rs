@@ -33,6 +33,10 @@ pub struct Modes {
     /// (the baseline that "leave out what a scene does not need" is measured against). The
     /// image is the same; only the work differs.
     pub force_all: bool,
+    /// Leave out the per-pixel sums behind the error estimate (nothing will read it: no
+    /// summary, error image or progressive stopping rule). The report's `error` is then
+    /// `None`; progressive rendering keeps the sums regardless.
+    pub no_error_estimate: bool,
 }
 
 /// Per-pixel debug data, filled by the stages that run (first sample of each pixel for

@@ -388,6 +388,8 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
         detailed_stats: o.stats,
         force_all: o.force_all,
         capture: false,
+        // Only the summary, the error image and the JSON report read the estimate.
+        no_error_estimate: quiet && o.error_image.is_none() && o.stats_json.is_none(),
     });
     let pool = pool(threads)?;
     let report = match &progressive {

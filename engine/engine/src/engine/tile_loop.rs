@@ -15,6 +15,7 @@ impl Engine {
         &self,
         tile_stages: &[(usize, TileFn)],
         film_from: Option<FilmSource>,
+        estimate: bool,
     ) -> (
         Option<Film>,
         Vec<Duration>,
@@ -58,8 +59,11 @@ impl Engine {
                 let y0 = band as u32 * TILE_HEIGHT;
                 let th = TILE_HEIGHT.min(h - y0);
                 let band_pixels = (w * th) as usize;
-                let mut band_stats =
-                    vec![crate::error_estimate::PixelAccumulator::default(); band_pixels];
+                let mut band_stats = if estimate {
+                    vec![crate::error_estimate::PixelAccumulator::default(); band_pixels]
+                } else {
+                    Vec::new()
+                };
                 let mut x0 = 0;
                 while x0 < w {
                     let tw = TILE_WIDTH.min(w - x0);
@@ -78,7 +82,9 @@ impl Engine {
                         let (x, y) = tile.pixel_xy(i);
                         ((y - y0) * w + x) as usize
                     };
-                    crate::error_estimate::accumulate_tile(&tile, &set, &mut band_stats, at);
+                    if estimate {
+                        crate::error_estimate::accumulate_tile(&tile, &set, &mut band_stats, at);
+                    }
                     if film_from.is_some() {
                         debug_assert_eq!(src.len(), tile.pixel_count());
                         for (i, c) in src.iter().enumerate() {
@@ -118,7 +124,7 @@ impl Engine {
         let shaded = tile_stages
             .iter()
             .any(|(i, _)| self.stages[*i].writes.contains(&"sample-radiance"));
-        let mut stats = shaded.then(|| crate::error_estimate::PixelStats {
+        let mut stats = (shaded && estimate).then(|| crate::error_estimate::PixelStats {
             width: w,
             height: h,
             paired: set.paired(),
