@@ -176,23 +176,28 @@ impl RayBundle {
 
 #[inline(always)]
 fn masked_min_max(v: &[f64; LANES], len: usize) -> (f64, f64) {
+    const { assert!(LANES == 16) };
     let mut lo = [f64::INFINITY; LANES];
     let mut hi = [f64::NEG_INFINITY; LANES];
     for i in 0..LANES {
-        if i < len {
-            lo[i] = v[i];
-            hi[i] = v[i];
-        }
+        let inside = i < len;
+        lo[i] = if inside { v[i] } else { f64::INFINITY };
+        hi[i] = if inside { v[i] } else { f64::NEG_INFINITY };
     }
-    let mut w = LANES / 2;
-    while w > 0 {
-        for i in 0..w {
-            lo[i] = lo[i].min(lo[i + w]);
-            hi[i] = hi[i].max(hi[i + w]);
-        }
-        w /= 2;
-    }
+    // A tree of fixed widths (8, 4, 2, 1), each a plain lane loop.
+    fold::<8>(&mut lo, &mut hi);
+    fold::<4>(&mut lo, &mut hi);
+    fold::<2>(&mut lo, &mut hi);
+    fold::<1>(&mut lo, &mut hi);
     (lo[0], hi[0])
+}
+
+#[inline(always)]
+fn fold<const W: usize>(lo: &mut [f64; LANES], hi: &mut [f64; LANES]) {
+    for i in 0..W {
+        lo[i] = lo[i].min(lo[i + W]);
+        hi[i] = hi[i].max(hi[i + W]);
+    }
 }
 
 #[cfg(test)]

@@ -202,6 +202,43 @@ impl PixelSampler {
             next_set: 0,
         }
     }
+
+    /// The camera's 2-d set (`sampler(s).next_2d()`) of local samples `first + l` in lanes
+    /// `l < m` of `u` and `v`; lanes from `m` on get unused numbers (or keep theirs). For
+    /// independent numbers the hashes run in SIMD lanes.
+    pub fn camera_2d_lanes(
+        &self,
+        first: u32,
+        m: usize,
+        u: &mut [f64; LANES],
+        v: &mut [f64; LANES],
+    ) {
+        debug_assert!(m <= LANES);
+        if self.set.kind == SamplerKind::Independent {
+            independent_camera(self.key, self.set.first.wrapping_add(first), u, v);
+            return;
+        }
+        for l in 0..m.min(LANES) {
+            [u[l], v[l]] = self.sampler(first + l as u32).next_2d();
+        }
+    }
+}
+
+crate::simd_dispatch!(
+    /// [`independent_camera_lanes`] compiled for the widest SIMD the CPU has.
+    fn independent_camera(key: u64, index: u32, u: &mut [f64; LANES], v: &mut [f64; LANES])
+        => independent_camera_lanes
+);
+
+/// Dimensions 0 and 1 of the streams of sample indices `index + l` (wrapping, as
+/// [`PixelSampler::sampler`] counts them).
+#[inline(always)]
+fn independent_camera_lanes(key: u64, index: u32, u: &mut [f64; LANES], v: &mut [f64; LANES]) {
+    for l in 0..LANES {
+        let stream = SampleStream::from_pixel_key(key, index.wrapping_add(l as u32));
+        u[l] = stream.value_at(0);
+        v[l] = stream.value_at(1);
+    }
 }
 
 /// The numbers of one (pixel, sample): draw them with [`Sampler::next_2d`] and
@@ -466,6 +503,28 @@ fn permute(mut i: u32, len: u32, p: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn camera_lanes_equal_the_camera_sets_of_each_sample() {
+        for kind in SamplerKind::ALL {
+            for randomisation in [Randomisation::Single, Randomisation::Paired] {
+                let set = SampleSet {
+                    randomisation,
+                    first: u32::MAX - 5, // wraps inside the lanes
+                    ..set(kind, 64)
+                };
+                let pixel = set.pixel(4321);
+                for (first, m) in [(0, LANES), (3, 7), (16, 1)] {
+                    let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
+                    pixel.camera_2d_lanes(first, m, &mut u, &mut v);
+                    for l in 0..m {
+                        let want = pixel.sampler(first + l as u32).next_2d();
+                        assert_eq!([u[l], v[l]], want, "{kind:?} sample {}", first + l as u32);
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn lanes_of_3d_sets_equal_sets_drawn_one_by_one() {

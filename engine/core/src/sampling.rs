@@ -2,7 +2,7 @@
 //! (seed, pixel, sample, dimension), so images never depend on thread count or scheduling.
 
 /// MurmurHash3's 64-bit finaliser: a bijective mixer with full avalanche.
-#[inline]
+#[inline(always)]
 #[must_use]
 pub const fn mix64(mut x: u64) -> u64 {
     x ^= x >> 33;
@@ -38,7 +38,7 @@ impl SampleStream {
     }
 
     /// `new(seed, pixel, sample)` from `pixel_key(seed, pixel)`.
-    #[inline]
+    #[inline(always)]
     #[must_use]
     pub fn from_pixel_key(pixel_key: u64, sample: u32) -> Self {
         let key = pixel_key

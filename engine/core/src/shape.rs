@@ -4,7 +4,7 @@
 //! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
 //! ([`ShapeSet`]), never per primitive.
 
-use crate::bundle::{LaneMask, RayBundle};
+use crate::bundle::{LANES, LaneMask, RayBundle};
 use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
 
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
@@ -41,6 +41,20 @@ pub trait Shape: Send + Sync + 'static {
         for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
             if !*done {
                 *done = self.occluded(&bundle.ray(i), t_max);
+            }
+        }
+    }
+
+    /// [`Shape::intersect`] for each ray `l < bundle.len()` of a bundle: `out.hit[l]` and, for
+    /// hits, `out.t[l]`, `out.param[l]`, `out.sub[l]`, exactly as `intersect` gives them
+    /// (lanes past `len` are not hits). Override to test the lanes in SIMD.
+    fn intersect_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut LaneHits) {
+        for l in 0..LANES {
+            out.hit[l] = false;
+            if l < bundle.len()
+                && let Some(h) = self.intersect(&bundle.ray(l), t_max)
+            {
+                out.set(l, &h);
             }
         }
     }
@@ -141,6 +155,162 @@ pub trait ShapeSet: Send + Sync {
             if !*done {
                 *done = self.occluded(&bundle.ray(i), t_max);
             }
+        }
+    }
+
+    /// Merges this table's closest hit of every `active` ray of `bundle` into `best` (as
+    /// table `set`): afterwards each lane holds what per-ray queries of every table so far
+    /// would hold, the least `(t, object)` with `t < t_max`, the first one offered on a tie.
+    /// The default asks [`ShapeSet::closest`] ray by ray; [`ShapeTable`] tests each primitive
+    /// on the whole bundle ([`Shape::intersect_bundle`]).
+    fn closest_bundle(
+        &self,
+        bundle: &RayBundle,
+        set: u32,
+        t_max: f64,
+        active: &LaneMask,
+        best: &mut BundleHits,
+    ) {
+        for l in 0..bundle.len() {
+            if !active[l] {
+                continue;
+            }
+            let limit = if best.found[l] {
+                next_up(best.t[l])
+            } else {
+                t_max
+            };
+            if let Some((prim, h)) = self.closest(&bundle.ray(l), limit) {
+                best.offer(l, t_max, set, prim, self.object(prim), &h);
+            }
+        }
+    }
+}
+
+/// Per-lane results of [`Shape::intersect_bundle`].
+#[derive(Clone, Debug)]
+pub struct LaneHits {
+    /// Lane hit.
+    pub hit: LaneMask,
+    /// `t` of hit lanes.
+    pub t: [f64; LANES],
+    /// The shape's parameter of hit lanes ([`ShapeHit::param`]).
+    pub param: [crate::DVec2; LANES],
+    /// Sub-primitive of hit lanes ([`ShapeHit::sub`]).
+    pub sub: [u32; LANES],
+}
+
+impl Default for LaneHits {
+    fn default() -> Self {
+        Self {
+            hit: [false; LANES],
+            t: [0.0; LANES],
+            param: [crate::DVec2::ZERO; LANES],
+            sub: [0; LANES],
+        }
+    }
+}
+
+impl LaneHits {
+    /// Lane `l` hits with `h`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, h: &ShapeHit) {
+        self.hit[l] = true;
+        self.t[l] = h.t;
+        self.param[l] = h.param;
+        self.sub[l] = h.sub;
+    }
+}
+
+/// The closest hit so far of each ray of a bundle ([`ShapeSet::closest_bundle`]).
+#[derive(Clone, Debug)]
+pub struct BundleHits {
+    /// Lane has a hit.
+    pub found: LaneMask,
+    /// Its `t`.
+    pub t: [f64; LANES],
+    /// Its scene object.
+    pub object: [u32; LANES],
+    /// Its table.
+    pub set: [u32; LANES],
+    /// Its primitive in the table.
+    pub prim: [u32; LANES],
+    /// The shape's parameter ([`ShapeHit::param`]).
+    pub param: [crate::DVec2; LANES],
+    /// The sub-primitive ([`ShapeHit::sub`]).
+    pub sub: [u32; LANES],
+}
+
+impl Default for BundleHits {
+    fn default() -> Self {
+        Self {
+            found: [false; LANES],
+            t: [0.0; LANES],
+            object: [0; LANES],
+            set: [0; LANES],
+            prim: [0; LANES],
+            param: [crate::DVec2::ZERO; LANES],
+            sub: [0; LANES],
+        }
+    }
+}
+
+impl BundleHits {
+    /// Lane `l`'s hit as a [`ShapeHit`] (meaningful when `found[l]`).
+    #[inline]
+    #[must_use]
+    pub fn hit(&self, l: usize) -> ShapeHit {
+        ShapeHit {
+            t: self.t[l],
+            param: self.param[l],
+            sub: self.sub[l],
+        }
+    }
+
+    /// Offers hit `h` on `(set, prim, object)` to lane `l`: kept if `(t, object)` is less than
+    /// the lane's best (with `t < t_max` for the first).
+    #[inline(always)]
+    pub fn offer(&mut self, l: usize, t_max: f64, set: u32, prim: u32, object: u32, h: &ShapeHit) {
+        let key = self.found[l].then(|| (self.t[l], self.object[l]));
+        if better(h.t, object, key, t_max) {
+            self.found[l] = true;
+            self.t[l] = h.t;
+            self.object[l] = object;
+            self.set[l] = set;
+            self.prim[l] = prim;
+            self.param[l] = h.param;
+            self.sub[l] = h.sub;
+        }
+    }
+
+    /// Merges one primitive's lane hits (branch-free, so it vectorises): the same as
+    /// [`BundleHits::offer`] lane by lane for the `active` hit lanes.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn merge(
+        &mut self,
+        hits: &LaneHits,
+        active: &LaneMask,
+        t_max: f64,
+        set: u32,
+        prim: u32,
+        object: u32,
+    ) {
+        for l in 0..LANES {
+            let t = hits.t[l];
+            let wins = if self.found[l] {
+                t < self.t[l] || (t == self.t[l] && object < self.object[l])
+            } else {
+                t < t_max
+            };
+            let take = hits.hit[l] & active[l] & wins;
+            self.found[l] |= take;
+            self.t[l] = if take { t } else { self.t[l] };
+            self.object[l] = if take { object } else { self.object[l] };
+            self.set[l] = if take { set } else { self.set[l] };
+            self.prim[l] = if take { prim } else { self.prim[l] };
+            self.param[l] = if take { hits.param[l] } else { self.param[l] };
+            self.sub[l] = if take { hits.sub[l] } else { self.sub[l] };
         }
     }
 }
@@ -272,6 +442,21 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
             if bundle.all(done) {
                 break;
             }
+        }
+    }
+
+    fn closest_bundle(
+        &self,
+        bundle: &RayBundle,
+        set: u32,
+        t_max: f64,
+        active: &LaneMask,
+        best: &mut BundleHits,
+    ) {
+        let mut hits = LaneHits::default();
+        for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
+            shape.intersect_bundle(bundle, t_max, &mut hits);
+            best.merge(&hits, active, t_max, set, i as u32, object);
         }
     }
 }

@@ -2,7 +2,8 @@
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
-    DVec3, LANES, LaneMask, Ray, RayBundle, ShapeHit, ShapeSet, SurfaceHit, TraversalCost,
+    BundleHits, DVec3, LANES, LaneMask, Ray, RayBundle, ShapeHit, ShapeSet, SurfaceHit,
+    TraversalCost,
 };
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
@@ -191,6 +192,34 @@ impl SceneGeometry {
         match &self.top {
             Some(top) => self.closest_top(top, ray, t_max, out),
             None => self.closest_flat(ray, t_max, out),
+        }
+    }
+
+    /// [`SceneGeometry::closest`] for each ray of a bundle, written to `out[l]` for
+    /// `l < bundle.len()`: exactly the per-ray answers. Without a top level each table tests
+    /// the whole bundle ([`ShapeSet::closest_bundle`]: origin terms shared, SIMD lanes, and
+    /// whole-bundle culls such as a sphere outside the rays' cone); with one, ray by ray.
+    pub fn closest_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut [Option<SceneHit>]) {
+        debug_assert!(out.len() >= bundle.len());
+        if self.top.is_some() {
+            for (l, o) in out.iter_mut().enumerate().take(bundle.len()) {
+                self.closest_to(&bundle.ray(l), t_max, o);
+            }
+            return;
+        }
+        let skip = skipped_lanes(bundle, &[true; LANES]);
+        let active = skip.map(|s| !s);
+        let mut best = BundleHits::default();
+        for (si, set) in self.sets.iter().enumerate() {
+            set.closest_bundle(bundle, si as u32, t_max, &active, &mut best);
+        }
+        for (l, o) in out.iter_mut().enumerate().take(bundle.len()) {
+            *o = (best.found[l] && active[l]).then(|| SceneHit {
+                set: best.set[l],
+                prim: best.prim[l],
+                object: best.object[l],
+                hit: best.hit(l),
+            });
         }
     }
 

@@ -3,7 +3,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::check_point;
 use raystage_core::{
-    DVec2, DVec3, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit, UvKind, Validate,
+    DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit, UvKind,
+    Validate,
 };
 use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
 use serde::{Deserialize, Serialize};
@@ -112,6 +113,18 @@ impl Shape for PlaneShape {
         plane_simd(self.n, num, bundle, t_max, done);
     }
 
+    /// [`PlaneShape::intersect`] on every lane with the origin's distance computed once.
+    fn intersect_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut LaneHits) {
+        let w = self.point - bundle.origin;
+        let num = w.dot(self.n);
+        let num_err = gamma(4) * (self.point.abs() + bundle.origin.abs()).dot(self.n.abs());
+        if !(num.abs() > num_err) {
+            out.hit = [false; LANES];
+            return;
+        }
+        plane_hits_simd(self.n, num, bundle, t_max, out);
+    }
+
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let td = ray.dir * hit.t;
         let p = ray.origin + td;
@@ -141,6 +154,26 @@ fn plane_lanes(n: DVec3, num: f64, b: &RayBundle, t_max: f64, done: &mut LaneMas
         let t = num / d.dot(n);
         *done |= t > 0.0 && t < t_max && i < len;
     }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`plane_hits_lanes`] compiled for the widest SIMD the CPU has.
+    fn plane_hits_simd(n: DVec3, num: f64, b: &RayBundle, t_max: f64, out: &mut LaneHits) => plane_hits_lanes
+);
+
+/// The per-ray part of [`PlaneShape::intersect_bundle`]: the sign test, then
+/// `t = num / (d . n)`.
+#[inline(always)]
+fn plane_hits_lanes(n: DVec3, num: f64, b: &RayBundle, t_max: f64, out: &mut LaneHits) {
+    let len = b.len();
+    for l in 0..LANES {
+        let denom = DVec3::new(b.x[l], b.y[l], b.z[l]).dot(n);
+        let t = num / denom;
+        out.hit[l] = ((num > 0.0) == (denom > 0.0)) & (t > 0.0) & (t < t_max) & (l < len);
+        out.t[l] = t;
+    }
+    out.param = [DVec2::ZERO; LANES];
+    out.sub = [0; LANES];
 }
 
 /// Registers `Plane` and the `gather-planes` stage.
@@ -240,6 +273,17 @@ mod tests {
             p.occluded_bundle(&b, t_max, &mut done);
             for (i, d) in dirs.iter().enumerate() {
                 prop_assert_eq!(done[i], p.occluded(&Ray::new(origin, *d), t_max), "ray {}", i);
+            }
+            for t_max in [t_max, f64::INFINITY] {
+                let mut hits = LaneHits::default();
+                p.intersect_bundle(&b, t_max, &mut hits);
+                for (i, d) in dirs.iter().enumerate() {
+                    let want = p.intersect(&Ray::new(origin, *d), t_max);
+                    prop_assert_eq!(hits.hit[i], want.is_some(), "ray {} hit", i);
+                    if let Some(h) = want {
+                        prop_assert_eq!(hits.t[i].to_bits(), h.t.to_bits(), "ray {} t", i);
+                    }
+                }
             }
         }
     }

@@ -4,7 +4,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
 use raystage_core::{
-    Aabb, DVec2, DVec3, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit, UvKind, Validate,
+    Aabb, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit,
+    UvKind, Validate,
 };
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{
@@ -73,15 +74,15 @@ impl Sphere {
 }
 
 impl Sphere {
-    /// Whether no ray of a shadow-ray bundle can hit. The segments `origin + t d`,
-    /// `0 < t < t_max <= 1` (to the light points), have `|d - c| <= r_box` (`c` the centre of
+    /// Whether no ray of a bundle can hit. The segments `origin + t d`, `0 < t < t_max` (to
+    /// light points: `t_max <= 1`; camera rays: infinite), have `|d - c| <= r_box` (`c` the centre of
     /// the directions' box, `r_box` its half-diagonal), so the point at `t` lies within
     /// `t r_box` of `origin + t c`: inside a cone from the origin. The sphere is missed if
-    /// `g(t) = |w - t c| - t r_box > radius` for every `t` in `[0, 1]` (`w` its centre from
+    /// `g(t) = |w - t c| - t r_box > radius` for every `t` in `[0, max(1, t_max)]` (`w` its centre from
     /// the origin); `g` is convex, and its minimum is at an end or where `g' = 0`, which is
     /// `t* = s0 + r_box h / (k |c|)` with value `h k / |c| - s0 r_box` (`s0 c` the foot of `w`
     /// on the axis, `h` the distance to it, `k = sqrt(|c|^2 - r_box^2)`). Wide cones
-    /// (`|c| <= 2 r_box`) use the capsule `|w - t c| > radius + r_box` instead. Culling needs
+    /// (`|c| <= 2 r_box`) use the capsule around the axis segment instead (finite `t_max`). Culling needs
     /// a margin of 1e-9 of the magnitudes involved (the per-ray test's roundings are about
     /// 1e-16 of them). Non-finite input gives NaN, which never culls. One light's bundle from
     /// a point not next to a sphere is rejected by this alone; so is one leaving the sphere.
@@ -90,7 +91,10 @@ impl Sphere {
         if b.is_empty() {
             return true;
         }
-        if !(t_max <= 1.0) {
+        // The cone is followed to t = 1 at least (conservative for shorter segments), so
+        // shadow rays of any t_max <= 1 share one test; camera rays follow it to infinity.
+        let t_end = if t_max <= 1.0 { 1.0 } else { t_max };
+        if t_end.is_nan() {
             return false;
         }
         let origin = b.origin;
@@ -98,43 +102,57 @@ impl Sphere {
         let (c, r_box) = (bx.centre, bx.radius);
         let w = self.center - origin;
         let cc = c.length_squared();
-        let l = cc.sqrt();
-        let clearance = if l > 2.0 * r_box {
-            let s0 = w.dot(c) / cc;
-            let h = (w - c * s0).length();
-            let k = (cc - r_box * r_box).sqrt();
-            let t_star = s0 + r_box * h / (k * l);
-            if t_star <= 0.0 {
-                w.length()
-            } else if t_star >= 1.0 {
-                (w - c).length() - r_box
-            } else {
-                h * k / l - s0 * r_box
-            }
-        } else {
-            let s = if cc > 0.0 {
-                (w.dot(c) / cc).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (w - c * s).length() - r_box
-        };
+        let rr = r_box * r_box;
         let scale = origin.abs().max_element()
             + self.center.abs().max_element()
             + c.abs().max_element()
             + self.radius
             + r_box;
-        if clearance > self.radius + 1e-9 * scale {
+        // The clearance g must exceed this. Every test compares squares of non-negative
+        // sides (no square roots, one division).
+        let reach = self.radius + 1e-9 * scale;
+        let far = |g_base2: f64, extra: f64| g_base2 > (reach + extra) * (reach + extra);
+        let culled = if cc > 4.0 * rr {
+            let inv_cc = 1.0 / cc;
+            let s0 = w.dot(c) * inv_cc;
+            let h2 = (w - c * s0).length_squared();
+            let kk = cc - rr;
+            // t* <= 0 and t* >= t_end, from t* = s0 + r_box h / (k |c|).
+            let before = s0 <= 0.0 && rr * h2 <= s0 * s0 * kk * cc;
+            let beyond = t_end.is_finite()
+                && (t_end - s0 <= 0.0 || rr * h2 >= (t_end - s0) * (t_end - s0) * kk * cc);
+            if before {
+                far(w.length_squared(), 0.0)
+            } else if beyond {
+                far((w - c * t_end).length_squared(), r_box * t_end)
+            } else {
+                // h k / |c| - s0 r_box > reach, squared when the right side is positive.
+                let q = reach + s0 * r_box;
+                q < 0.0 || h2 * kk > q * q * cc
+            }
+        } else if t_end.is_finite() {
+            // Wide cones: the capsule of radius t_end r_box around [0, t_end c].
+            let s = if cc > 0.0 {
+                (w.dot(c) / cc).clamp(0.0, t_end)
+            } else {
+                0.0
+            };
+            far((w - c * s).length_squared(), r_box * t_end)
+        } else {
+            false
+        };
+        if culled {
             return true;
         }
         // Leaving the sphere from outside (shadow rays from a point on it): the per-ray test
         // rejects a ray when `|f|^2 > r^2` and `f . d > 0` (`f = -w`, computed alike), and
-        // every `f . d` is at least `f . c - |f| r_box`, which the margin keeps clear of its
-        // rounding (about 3e-16 |f| |d|).
+        // every `f . d` is at least `f . c - |f| r_box`, kept clear of its rounding (about
+        // 3e-16 |f| |d|) by a margin of 1e-9 |f| (|c|_1 + r_box): squared, as above.
         let f = origin - self.center;
         let ff = f.length_squared();
-        let fl = ff.sqrt();
-        ff > self.radius * self.radius && f.dot(c) - fl * r_box > 1e-9 * fl * (l + r_box)
+        let fc = f.dot(c);
+        let need = r_box + 1e-9 * (c.abs().element_sum() + r_box);
+        ff > self.radius * self.radius && fc > 0.0 && fc * fc > ff * need * need
     }
 }
 
@@ -159,6 +177,12 @@ impl Shape for Sphere {
     /// copies chosen at run time; the same IEEE operations either way, so the same answers).
     fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
         occluded_bundle_simd(self, bundle, t_max, done);
+    }
+
+    /// [`Sphere::intersect`]'s operations lane by lane (as for `occluded_bundle`), after the
+    /// bundle cull, which follows camera rays' cone to infinity.
+    fn intersect_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut LaneHits) {
+        intersect_bundle_simd(self, bundle, t_max, out);
     }
 
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
@@ -205,38 +229,91 @@ fn culled_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, done: &mut LaneMas
     }
 }
 
-/// The bundle loop of [`Sphere::occluded_bundle`]: [`Sphere::intersect`]'s operations in the
-/// same order, branch-free, over every lane (lanes past `len` compute filler and are masked).
-#[inline(always)]
-fn occluded_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, done: &mut LaneMask) {
-    let f = b.origin - s.center;
-    let r = s.radius;
-    let ff = f.length_squared();
-    let r2 = r * r;
-    let away_ok = !(ff > r2);
-    let c = ff - r2;
-    let k = 2.0 * gamma(8) * gamma(8) * (ff + r2);
-    let len = b.len();
-    for (i, done) in done.iter_mut().enumerate() {
-        let d = DVec3::new(b.x[i], b.y[i], b.z[i]);
+/// The terms of [`Sphere::intersect`] that depend on the origin only.
+struct OriginTerms {
+    f: DVec3,
+    r2: f64,
+    /// Not outside the sphere: rays moving away may still hit.
+    away_ok: bool,
+    c: f64,
+    k: f64,
+}
+
+impl OriginTerms {
+    #[inline(always)]
+    fn new(s: &Sphere, origin: DVec3) -> Self {
+        let f = origin - s.center;
+        let r = s.radius;
+        let ff = f.length_squared();
+        let r2 = r * r;
+        Self {
+            f,
+            r2,
+            away_ok: !(ff > r2),
+            c: ff - r2,
+            k: 2.0 * gamma(8) * gamma(8) * (ff + r2),
+        }
+    }
+
+    /// [`Sphere::intersect`]'s operations in the same order, branch-free, for direction `d`:
+    /// the root it would report and whether it passes every test but `t < t_max`.
+    #[inline(always)]
+    fn root(&self, d: DVec3) -> (f64, bool) {
+        let f = self.f;
         let b2 = f.dot(d);
         let a = d.length_squared();
         let inv_a = 1.0 / a;
         let fd = f - (b2 * inv_a) * d;
-        let disc = a * (r2 - fd.length_squared());
+        let disc = a * (self.r2 - fd.length_squared());
         let sq = disc.sqrt();
         let q = if b2 >= 0.0 { -sq - b2 } else { sq - b2 };
         let (t0, t1) = if q == 0.0 {
             (0.0, 0.0)
         } else {
-            (c / q, q * inv_a)
+            (self.c / q, q * inv_a)
         };
-        let t_err2 = k * inv_a;
+        let t_err2 = self.k * inv_a;
         let (lo, hi) = (t0.min(t1), t0.max(t1));
         let t = if lo > 0.0 && lo * lo > t_err2 { lo } else { hi };
-        let hit = (away_ok || !(b2 > 0.0)) && disc >= 0.0 && t > 0.0 && t * t > t_err2 && t < t_max;
-        *done |= hit & (i < len);
+        let ok = (self.away_ok || !(b2 > 0.0)) && disc >= 0.0 && t > 0.0 && t * t > t_err2;
+        (t, ok)
     }
+}
+
+/// The bundle loop of [`Sphere::occluded_bundle`] over every lane (lanes past `len` compute
+/// filler and are masked).
+#[inline(always)]
+fn occluded_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, done: &mut LaneMask) {
+    let o = OriginTerms::new(s, b.origin);
+    let len = b.len();
+    for (i, done) in done.iter_mut().enumerate() {
+        let (t, ok) = o.root(DVec3::new(b.x[i], b.y[i], b.z[i]));
+        *done |= ok & (t < t_max) & (i < len);
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`intersect_bundle_lanes`] compiled for the widest SIMD the CPU has.
+    fn intersect_bundle_simd(s: &Sphere, b: &RayBundle, t_max: f64, out: &mut LaneHits) => intersect_bundle_lanes
+);
+
+/// [`Sphere::intersect`] on every lane, after the bundle cull.
+#[inline(always)]
+fn intersect_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, out: &mut LaneHits) {
+    if s.bundle_misses(b, t_max) {
+        out.hit = [false; LANES];
+        return;
+    }
+    let o = OriginTerms::new(s, b.origin);
+    let len = b.len();
+    // Plain arrays of scalars only (a `DVec2` store in the loop kept it from vectorising).
+    for l in 0..LANES {
+        let (t, ok) = o.root(DVec3::new(b.x[l], b.y[l], b.z[l]));
+        out.hit[l] = ok & (t < t_max) & (l < len);
+        out.t[l] = t;
+    }
+    out.param = [DVec2::ZERO; LANES];
+    out.sub = [0; LANES];
 }
 
 /// Legacy sphere angles from the outward unit normal: `ax = atan2(n.y, n.x) / pi` in [0, 2),
@@ -521,6 +598,19 @@ mod tests {
                 prop_assert_eq!(lanes[i], want, "ray {} (portable copy)", i);
             }
             prop_assert!(done[dirs.len()..].iter().all(|&d| !d), "lanes past the bundle stay clear");
+            // Closest hits lane by lane, for this segment and for unbounded rays.
+            for t_max in [t_max, f64::INFINITY] {
+                let mut hits = LaneHits::default();
+                s.intersect_bundle(&b, t_max, &mut hits);
+                for (i, d) in dirs.iter().enumerate() {
+                    let want = s.intersect(&Ray::new(origin, *d), t_max);
+                    prop_assert_eq!(hits.hit[i], want.is_some(), "ray {} hit", i);
+                    if let Some(h) = want {
+                        prop_assert_eq!(hits.t[i].to_bits(), h.t.to_bits(), "ray {} t", i);
+                    }
+                }
+                prop_assert!(hits.hit[dirs.len()..].iter().all(|&h| !h));
+            }
         }
     }
 }

@@ -1,6 +1,6 @@
 //! `extract-camera` and `camera-rays`.
 
-use raystage_core::{Camera, CameraBasis, SampleMethod, SampleSet};
+use raystage_core::{Camera, CameraBasis, LANES, Ray, SampleMethod, SampleSet};
 
 use crate::{FrameContext, Need, Phase, SceneTables, Stage, StageContext, StageError, Tile};
 
@@ -89,12 +89,45 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
             }
             SampleMethod::Random => {
                 let pixel = set.pixel(tile.global_pixel(i));
-                for s in 0..frame.spp {
-                    let [u, v] = pixel.sampler(s).next_2d();
-                    tile.rays.push(basis.ray(x + u, y + v));
+                let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
+                let mut rays = [Ray::new(basis.eye, basis.eye); LANES];
+                let mut s = 0;
+                while s < frame.spp {
+                    let m = ((frame.spp - s) as usize).min(LANES);
+                    pixel.camera_2d_lanes(s, m, &mut u, &mut v);
+                    random_rays(basis, x, y, &u, &v, &mut rays);
+                    tile.rays.extend_from_slice(&rays[..m]);
+                    s += m as u32;
                 }
             }
         }
     }
     tile.counters.camera_rays += tile.rays.len() as u64;
+}
+
+raystage_core::simd_dispatch!(
+    /// [`random_rays_lanes`] compiled for the widest SIMD the CPU has.
+    fn random_rays(
+        basis: &CameraBasis,
+        x: f64,
+        y: f64,
+        u: &[f64; LANES],
+        v: &[f64; LANES],
+        out: &mut [Ray; LANES],
+    ) => random_rays_lanes
+);
+
+/// The rays through `(x + u[l], y + v[l])`, lane by lane ([`CameraBasis::ray`]).
+#[inline(always)]
+fn random_rays_lanes(
+    basis: &CameraBasis,
+    x: f64,
+    y: f64,
+    u: &[f64; LANES],
+    v: &[f64; LANES],
+    out: &mut [Ray; LANES],
+) {
+    for (l, ray) in out.iter_mut().enumerate() {
+        *ray = basis.ray(x + u[l], y + v[l]);
+    }
 }

@@ -111,7 +111,6 @@ mod tests {
     /// the declared bundle bounds hold every direction (also for cube points at 0 and just
     /// below 1, the extremes of the draws).
     #[test]
-    #[allow(clippy::needless_range_loop)] // lane j of several arrays
     fn lanes_match_the_scalar_formulas_and_stay_in_the_declared_box() {
         let mut rng = SampleStream::new(5, 6, 7);
         let mut r = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();

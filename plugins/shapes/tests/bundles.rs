@@ -1,0 +1,79 @@
+//! Bundle queries answer exactly as ray-by-ray queries: closest hits (with ties between
+//! objects at equal `t`) and shadow rays, through `SceneGeometry` over sphere and plane
+//! tables, for camera-like bundles (a narrow cone, often culled) and scattered ones.
+
+use proptest::prelude::*;
+use raystage_core::{DVec3, LANES, Ray, RayBundle, ShapeSet, ShapeTable};
+use raystage_engine::SceneGeometry;
+use raystage_shapes::plane::{Plane, PlaneShape};
+use raystage_shapes::sphere::Sphere;
+
+fn geometry(spheres: &[(DVec3, f64)], planes: &[(DVec3, DVec3)]) -> SceneGeometry {
+    let mut sets: Vec<Box<dyn ShapeSet>> = Vec::new();
+    let mut object = 0;
+    let mut ts = ShapeTable::new("sphere");
+    for &(center, radius) in spheres {
+        ts.push(Sphere { center, radius }, object);
+        object += 1;
+    }
+    let mut tp = ShapeTable::new("plane");
+    for &(point, normal) in planes {
+        tp.push(
+            PlaneShape::try_new(&Plane { point, normal }).unwrap(),
+            object,
+        );
+        object += 1;
+    }
+    // Planes first in one of the two layouts, so table order is exercised both ways.
+    if object % 2 == 0 {
+        sets.push(Box::new(ts));
+        sets.push(Box::new(tp));
+    } else {
+        sets.push(Box::new(tp));
+        sets.push(Box::new(ts));
+    }
+    SceneGeometry::new(sets)
+}
+
+fn v3() -> impl Strategy<Value = DVec3> {
+    (-5.0f64..5.0, -5.0f64..5.0, -5.0f64..5.0).prop_map(|(x, y, z)| DVec3::new(x, y, z))
+}
+
+proptest! {
+    #[test]
+    fn closest_and_occluded_bundles_equal_ray_by_ray(
+        spheres in proptest::collection::vec((v3(), 0.05f64..3.0), 0..4),
+        planes in proptest::collection::vec((v3(), v3()), 0..2),
+        twin in proptest::bool::ANY,
+        origin in v3(),
+        aim in v3(),
+        spread in prop_oneof![Just(1e-3), Just(0.05), Just(2.0)],
+        jitter in proptest::collection::vec(v3(), LANES),
+        len in 1usize..=LANES,
+        t_max in prop_oneof![Just(f64::INFINITY), Just(1.0 - 1e-9), 0.5f64..20.0],
+    ) {
+        let mut spheres = spheres;
+        // An identical twin of the first sphere: equal t on two objects (the lower id wins).
+        if twin && !spheres.is_empty() {
+            spheres.push(spheres[0]);
+        }
+        let planes: Vec<_> = planes
+            .into_iter()
+            .filter(|(_, n)| n.length() > 0.1)
+            .collect();
+        let g = geometry(&spheres, &planes);
+        let mut b = RayBundle::new(origin, len);
+        for (l, j) in jitter.iter().enumerate().take(len) {
+            b.set_dir(l, aim + *j * spread);
+        }
+        let mut got = vec![None; len];
+        g.closest_bundle(&b, t_max, &mut got);
+        let active = [true; LANES];
+        let blocked = g.occluded_bundle(&b, t_max, &active);
+        for l in 0..len {
+            let ray = Ray::new(origin, b.dir(l));
+            prop_assert_eq!(got[l], g.closest(&ray, t_max), "closest, lane {}", l);
+            prop_assert_eq!(blocked[l], g.occluded(&ray, t_max), "occluded, lane {}", l);
+        }
+    }
+}
