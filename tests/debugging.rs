@@ -362,3 +362,41 @@ fn leaving_out_the_error_estimate_keeps_the_image() {
     assert!(without.is_none(), "left out on request");
     assert_eq!(film, same, "the image does not depend on it");
 }
+
+/// The lane path (a pixel's primary hits lit together, shadow rays in packets) gives the
+/// per-sample path's image bit for bit, on scenes with point lights, reflection, refraction,
+/// textures, meshes and occlusion.
+#[test]
+fn lane_shading_equals_per_sample_shading() {
+    for name in [
+        "spheres.ron",
+        "spheres-only.ron",
+        "everything.ron",
+        "glass.ron",
+        "textures.ron",
+        "triangles.ron",
+        "occlusion.ron",
+        "legacy/scene3.ron",
+        "legacy/scene2.ron",
+    ] {
+        let render = |per_sample_shading: bool| {
+            let mut e = engine_with(&scene(name));
+            e.settings_mut().output = None;
+            // Small and quick: a quarter of the width and height.
+            let s = e.settings_mut();
+            s.width = (s.width / 4).max(8);
+            s.height = (s.height / 4).max(6);
+            e.set_modes(Modes {
+                per_sample_shading,
+                ..Modes::default()
+            });
+            e.run().unwrap();
+            e.resources().get::<Film>().unwrap().clone()
+        };
+        let (lanes, reference) = (render(false), render(true));
+        assert!(
+            lanes == reference,
+            "{name}: the lane path changed the image"
+        );
+    }
+}

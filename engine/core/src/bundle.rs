@@ -152,35 +152,182 @@ impl RayBundle {
             );
             return b;
         }
-        let (x0, x1) = masked_min_max(&self.x, self.len);
-        let (y0, y1) = masked_min_max(&self.y, self.len);
-        let (z0, z1) = masked_min_max(&self.z, self.len);
-        DirBox::new(DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1))
+        masked_box(&self.x, &self.y, &self.z, &below(self.len))
     }
 
     /// Whether every lane below `len` is set in `mask`.
     #[inline]
     #[must_use]
     pub fn all(&self, mask: &LaneMask) -> bool {
-        // The 16 flags as the bytes of one integer (`bool` is 0 or 1): no loop, no branch.
-        const { assert!(LANES == 16) };
-        let v = u128::from_le_bytes(mask.map(u8::from));
-        let want = if self.len == 0 {
-            0
-        } else {
-            u128::from_le_bytes([1; 16]) & (u128::MAX >> (8 * (LANES - self.len)))
-        };
-        v & want == want
+        all_below(mask, self.len)
     }
 }
 
+/// Up to [`LANES`] rays with their own origins (the shadow rays of one pixel's samples toward
+/// one point light), origins and directions stored as structures of arrays.
+#[derive(Clone, Debug)]
+pub struct RayPacket {
+    /// Origin components by lane.
+    pub ox: [f64; LANES],
+    /// See `ox`.
+    pub oy: [f64; LANES],
+    /// See `ox`.
+    pub oz: [f64; LANES],
+    /// Direction components by lane.
+    pub x: [f64; LANES],
+    /// See `x`.
+    pub y: [f64; LANES],
+    /// See `x`.
+    pub z: [f64; LANES],
+    len: usize,
+}
+
+impl RayPacket {
+    /// A packet of `len` rays whose origins and directions the caller writes (all lanes
+    /// start as zero).
+    #[inline]
+    #[must_use]
+    pub fn new(len: usize) -> Self {
+        debug_assert!(len <= LANES, "at most {LANES} rays per packet");
+        Self {
+            ox: [0.0; LANES],
+            oy: [0.0; LANES],
+            oz: [0.0; LANES],
+            x: [0.0; LANES],
+            y: [0.0; LANES],
+            z: [0.0; LANES],
+            len: len.min(LANES),
+        }
+    }
+
+    /// Reuses the packet for `len` rays (the lanes keep their rays until set).
+    #[inline]
+    pub fn reset(&mut self, len: usize) {
+        debug_assert!(len <= LANES, "at most {LANES} rays per packet");
+        self.len = len.min(LANES);
+    }
+
+    /// A packet from a list of rays (at most [`LANES`]).
+    #[must_use]
+    pub fn from_rays(rays: &[Ray]) -> Self {
+        let mut p = Self::new(rays.len());
+        for (l, r) in rays.iter().take(LANES).enumerate() {
+            p.set_ray(l, r);
+        }
+        p
+    }
+
+    /// Rays in the packet.
+    #[inline]
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No rays.
+    #[inline]
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Sets lane `l`.
+    #[inline]
+    pub fn set_ray(&mut self, l: usize, r: &Ray) {
+        (self.ox[l], self.oy[l], self.oz[l]) = (r.origin.x, r.origin.y, r.origin.z);
+        (self.x[l], self.y[l], self.z[l]) = (r.dir.x, r.dir.y, r.dir.z);
+    }
+
+    /// Origin of lane `l`.
+    #[inline]
+    #[must_use]
+    pub fn origin(&self, l: usize) -> DVec3 {
+        DVec3::new(self.ox[l], self.oy[l], self.oz[l])
+    }
+
+    /// Direction of lane `l`.
+    #[inline]
+    #[must_use]
+    pub fn dir(&self, l: usize) -> DVec3 {
+        DVec3::new(self.x[l], self.y[l], self.z[l])
+    }
+
+    /// Ray of lane `l`.
+    #[inline]
+    #[must_use]
+    pub fn ray(&self, l: usize) -> Ray {
+        Ray::new(self.origin(l), self.dir(l))
+    }
+
+    /// Whether every lane below `len` is set in `mask`.
+    #[inline]
+    #[must_use]
+    pub fn all(&self, mask: &LaneMask) -> bool {
+        all_below(mask, self.len)
+    }
+
+    /// Boxes of the origins and of the points `origin + t_end dir` of the lanes below `len`
+    /// not set in `settled` (`f64::min`: NaN components are ignored; empty boxes are
+    /// `inf..-inf`).
+    #[inline(always)]
+    #[must_use]
+    pub fn segment_boxes(&self, t_end: f64, settled: &LaneMask) -> (DirBox, DirBox) {
+        let mut keep = [false; LANES];
+        let mut ex = [0.0; LANES];
+        let mut ey = [0.0; LANES];
+        let mut ez = [0.0; LANES];
+        for l in 0..LANES {
+            keep[l] = (l < self.len) & !settled[l];
+            ex[l] = self.ox[l] + t_end * self.x[l];
+            ey[l] = self.oy[l] + t_end * self.y[l];
+            ez[l] = self.oz[l] + t_end * self.z[l];
+        }
+        (
+            masked_box(&self.ox, &self.oy, &self.oz, &keep),
+            masked_box(&ex, &ey, &ez, &keep),
+        )
+    }
+}
+
+/// Whether the first `len` flags of `mask` are all set.
+#[inline]
+fn all_below(mask: &LaneMask, len: usize) -> bool {
+    // The 16 flags as the bytes of one integer (`bool` is 0 or 1): no loop, no branch.
+    const { assert!(LANES == 16) };
+    let v = u128::from_le_bytes(mask.map(u8::from));
+    let want = if len == 0 {
+        0
+    } else {
+        u128::from_le_bytes([1; 16]) & (u128::MAX >> (8 * (LANES - len)))
+    };
+    v & want == want
+}
+
+/// The lanes below `len`.
 #[inline(always)]
-fn masked_min_max(v: &[f64; LANES], len: usize) -> (f64, f64) {
+fn below(len: usize) -> LaneMask {
+    let mut m = [false; LANES];
+    for (l, m) in m.iter_mut().enumerate() {
+        *m = l < len;
+    }
+    m
+}
+
+#[inline(always)]
+fn masked_box(x: &[f64; LANES], y: &[f64; LANES], z: &[f64; LANES], keep: &LaneMask) -> DirBox {
+    let (x0, x1) = masked_min_max(x, keep);
+    let (y0, y1) = masked_min_max(y, keep);
+    let (z0, z1) = masked_min_max(z, keep);
+    DirBox::new(DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1))
+}
+
+#[inline(always)]
+fn masked_min_max(v: &[f64; LANES], keep: &LaneMask) -> (f64, f64) {
     const { assert!(LANES == 16) };
     let mut lo = [f64::INFINITY; LANES];
     let mut hi = [f64::NEG_INFINITY; LANES];
     for i in 0..LANES {
-        let inside = i < len;
+        let inside = keep[i];
         lo[i] = if inside { v[i] } else { f64::INFINITY };
         hi[i] = if inside { v[i] } else { f64::NEG_INFINITY };
     }

@@ -29,7 +29,7 @@ pub enum UvKind {
 }
 
 /// Everything shading needs about the closest hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SurfaceHit {
     /// Hit point.
     pub p: DVec3,

@@ -26,7 +26,7 @@ pub mod texture;
 pub mod validate;
 
 pub use aabb::Aabb;
-pub use bundle::{DirBox, LANES, LaneMask, RayBundle};
+pub use bundle::{DirBox, LANES, LaneMask, RayBundle, RayPacket};
 pub use camera::{Camera, CameraBasis};
 pub use glam::{DVec2, DVec3};
 pub use hit::{ShapeHit, SurfaceHit, UvKind};

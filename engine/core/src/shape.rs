@@ -4,7 +4,7 @@
 //! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
 //! ([`ShapeSet`]), never per primitive.
 
-use crate::bundle::{LANES, LaneMask, RayBundle};
+use crate::bundle::{LANES, LaneMask, RayBundle, RayPacket};
 use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
 
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
@@ -41,6 +41,17 @@ pub trait Shape: Send + Sync + 'static {
         for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
             if !*done {
                 *done = self.occluded(&bundle.ray(i), t_max);
+            }
+        }
+    }
+
+    /// [`Shape::occluded`] for the rays of a packet (own origins): sets `done[l]` for every
+    /// ray `l < packet.len()` not yet `done` that is occluded, exactly as `occluded` ray by
+    /// ray. Override to test the lanes in SIMD.
+    fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
+        for (l, done) in done.iter_mut().enumerate().take(packet.len()) {
+            if !*done {
+                *done = self.occluded(&packet.ray(l), t_max);
             }
         }
     }
@@ -118,6 +129,16 @@ pub trait ShapeSet: Send + Sync {
     fn surface_geometry(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         self.surface(prim, ray, hit)
     }
+    /// [`ShapeSet::surface`] (with `uv`) or [`ShapeSet::surface_geometry`] written into
+    /// `out`: the shape writes the fields in place, where a returned value would be copied
+    /// after the call in wider pieces than it was written (a store-forwarding stall).
+    fn surface_to(&self, prim: u32, ray: &Ray, hit: &ShapeHit, uv: bool, out: &mut SurfaceHit) {
+        *out = if uv {
+            self.surface(prim, ray, hit)
+        } else {
+            self.surface_geometry(prim, ray, hit)
+        };
+    }
     /// Bounds of `prim` (`None`: unbounded).
     fn bounds(&self, prim: u32) -> Option<Aabb>;
     /// The scene object (material slot) of `prim`.
@@ -154,6 +175,15 @@ pub trait ShapeSet: Send + Sync {
         for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
             if !*done {
                 *done = self.occluded(&bundle.ray(i), t_max);
+            }
+        }
+    }
+
+    /// [`Shape::occluded_packet`] over every primitive.
+    fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
+        for (l, done) in done.iter_mut().enumerate().take(packet.len()) {
+            if !*done {
+                *done = self.occluded(&packet.ray(l), t_max);
             }
         }
     }
@@ -394,6 +424,15 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
     fn surface_geometry(&self, prim: u32, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         self.shapes[prim as usize].surface_geometry(ray, hit)
     }
+    #[inline]
+    fn surface_to(&self, prim: u32, ray: &Ray, hit: &ShapeHit, uv: bool, out: &mut SurfaceHit) {
+        let shape = &self.shapes[prim as usize];
+        *out = if uv {
+            shape.surface(ray, hit)
+        } else {
+            shape.surface_geometry(ray, hit)
+        };
+    }
     fn bounds(&self, prim: u32) -> Option<Aabb> {
         self.shapes[prim as usize].bounds()
     }
@@ -440,6 +479,15 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         for s in &self.shapes {
             s.occluded_bundle(bundle, t_max, done);
             if bundle.all(done) {
+                break;
+            }
+        }
+    }
+
+    fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
+        for s in &self.shapes {
+            s.occluded_packet(packet, t_max, done);
+            if packet.all(done) {
                 break;
             }
         }

@@ -37,6 +37,10 @@ pub struct Modes {
     /// summary, error image or progressive stopping rule). The report's `error` is then
     /// `None`; progressive rendering keeps the sums regardless.
     pub no_error_estimate: bool,
+    /// Shade every sample on its own, without the lane path that lights a pixel's primary
+    /// hits together (the same image, bit for bit: the reference the lane path is tested
+    /// against).
+    pub per_sample_shading: bool,
 }
 
 /// Per-pixel debug data, filled by the stages that run (first sample of each pixel for

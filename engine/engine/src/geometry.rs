@@ -2,7 +2,7 @@
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
-    BundleHits, DVec3, LANES, LaneMask, Ray, RayBundle, ShapeHit, ShapeSet, SurfaceHit,
+    BundleHits, DVec3, LANES, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet, SurfaceHit,
     TraversalCost,
 };
 
@@ -427,6 +427,40 @@ impl SceneGeometry {
         out
     }
 
+    /// [`SceneGeometry::occluded`] for the `active` rays of a packet (each with its own
+    /// origin): lane `l` of the result is whether ray `l` is occluded, exactly as ray by ray
+    /// (false for inactive lanes and lanes past `packet.len()`). Without a top level each
+    /// table tests the whole packet; with one, ray by ray.
+    #[must_use]
+    pub fn occluded_packet(&self, packet: &RayPacket, t_max: f64, active: &LaneMask) -> LaneMask {
+        let mut out = [false; LANES];
+        if self.top.is_some() {
+            for (l, o) in out.iter_mut().enumerate().take(packet.len()) {
+                *o = active[l] && self.occluded(&packet.ray(l), t_max);
+            }
+            return out;
+        }
+        let skip = skipped_packet_lanes(packet, active);
+        out = skip;
+        for set in &self.sets {
+            if packet.all(&out) {
+                break;
+            }
+            set.occluded_packet(packet, t_max, &mut out);
+        }
+        for l in 0..LANES {
+            out[l] &= !skip[l];
+        }
+        out
+    }
+
+    /// [`SceneGeometry::surface`] (with `uv`) or [`SceneGeometry::surface_geometry`],
+    /// written into `out` ([`ShapeSet::surface_to`]).
+    #[inline]
+    pub fn surface_to(&self, ray: &Ray, hit: &SceneHit, uv: bool, out: &mut SurfaceHit) {
+        self.sets[hit.set as usize].surface_to(hit.prim, ray, &hit.hit, uv, out);
+    }
+
     /// Surface data of a hit without texture coordinates (cheaper for some shapes).
     #[must_use]
     pub fn surface_geometry(&self, ray: &Ray, hit: &SceneHit) -> SurfaceHit {
@@ -454,6 +488,24 @@ fn skipped_lanes_of(bundle: &RayBundle, active: &LaneMask) -> LaneMask {
         let d = DVec3::new(bundle.x[i], bundle.y[i], bundle.z[i]);
         let ok = d.is_finite() & (d.length_squared() > 0.0);
         *skip = !(ok & origin_ok & active[i]);
+    }
+    skip
+}
+
+raystage_core::simd_dispatch!(
+    /// [`skipped_packet_lanes_of`] compiled for the widest SIMD the CPU has.
+    fn skipped_packet_lanes(packet: &RayPacket, active: &LaneMask) -> LaneMask => skipped_packet_lanes_of
+);
+
+/// Lanes a packet query leaves out: inactive ones and invalid rays ([`Ray::is_valid`]).
+#[inline(always)]
+fn skipped_packet_lanes_of(p: &RayPacket, active: &LaneMask) -> LaneMask {
+    let mut skip = [false; LANES];
+    for (l, skip) in skip.iter_mut().enumerate() {
+        let o = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
+        let d = DVec3::new(p.x[l], p.y[l], p.z[l]);
+        let ok = o.is_finite() & d.is_finite() & (d.length_squared() > 0.0);
+        *skip = !(ok & active[l]);
     }
     skip
 }

@@ -3,8 +3,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::check_point;
 use raystage_core::{
-    DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit, UvKind,
-    Validate,
+    DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape, ShapeHit,
+    SurfaceHit, UvKind, Validate,
 };
 use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
 use serde::{Deserialize, Serialize};
@@ -113,6 +113,11 @@ impl Shape for PlaneShape {
         plane_simd(self.n, num, bundle, t_max, done);
     }
 
+    /// [`PlaneShape::intersect`] on every lane, each with its own origin.
+    fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
+        plane_packet_simd(self, packet, t_max, done);
+    }
+
     /// [`PlaneShape::intersect`] on every lane with the origin's distance computed once.
     fn intersect_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut LaneHits) {
         let w = self.point - bundle.origin;
@@ -174,6 +179,28 @@ fn plane_hits_lanes(n: DVec3, num: f64, b: &RayBundle, t_max: f64, out: &mut Lan
     }
     out.param = [DVec2::ZERO; LANES];
     out.sub = [0; LANES];
+}
+
+raystage_core::simd_dispatch!(
+    /// [`plane_packet_lanes`] compiled for the widest SIMD the CPU has.
+    fn plane_packet_simd(pl: &PlaneShape, p: &RayPacket, t_max: f64, done: &mut LaneMask) => plane_packet_lanes
+);
+
+/// [`PlaneShape::intersect`]'s tests, branch-free, lane by lane.
+#[inline(always)]
+fn plane_packet_lanes(pl: &PlaneShape, p: &RayPacket, t_max: f64, done: &mut LaneMask) {
+    let len = p.len();
+    let (n, point) = (pl.n, pl.point);
+    let (n_abs, point_abs) = (n.abs(), point.abs());
+    for l in 0..LANES {
+        let origin = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
+        let denom = DVec3::new(p.x[l], p.y[l], p.z[l]).dot(n);
+        let num = (point - origin).dot(n);
+        let num_err = gamma(4) * (point_abs + origin.abs()).dot(n_abs);
+        let t = num / denom;
+        let hit = ((num > 0.0) == (denom > 0.0)) & (num.abs() > num_err) & (t > 0.0) & (t < t_max);
+        done[l] |= hit & (l < len);
+    }
 }
 
 /// Registers `Plane` and the `gather-planes` stage.

@@ -4,8 +4,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
 use raystage_core::{
-    Aabb, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, Shape, ShapeHit, SurfaceHit,
-    UvKind, Validate,
+    Aabb, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape, ShapeHit,
+    SurfaceHit, UvKind, Validate,
 };
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{
@@ -179,6 +179,12 @@ impl Shape for Sphere {
         occluded_bundle_simd(self, bundle, t_max, done);
     }
 
+    /// [`Sphere::intersect`]'s operations lane by lane with each lane's origin terms, after a
+    /// whole-packet cull (the capsule around the packet's segments).
+    fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
+        occluded_packet_simd(self, packet, t_max, done);
+    }
+
     /// [`Sphere::intersect`]'s operations lane by lane (as for `occluded_bundle`), after the
     /// bundle cull, which follows camera rays' cone to infinity.
     fn intersect_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut LaneHits) {
@@ -314,6 +320,76 @@ fn intersect_bundle_lanes(s: &Sphere, b: &RayBundle, t_max: f64, out: &mut LaneH
     }
     out.param = [DVec2::ZERO; LANES];
     out.sub = [0; LANES];
+}
+
+impl Sphere {
+    /// Whether no ray of a packet not yet `settled` can hit: every segment `o + t d`,
+    /// `0 < t < t_max`, runs
+    /// from the box of the origins (centre `a`, half-diagonal `r_a`) to the box of the points
+    /// `o + t_end d` (`b`, `r_b`; `t_end = max(1, t_max)`, so shadow rays end at their light
+    /// point), so its points `(1 - s) o + s e` lie within `(1 - s) r_a + s r_b <= max(r_a,
+    /// r_b)` of `(1 - s) a + s b`: in the capsule of that radius around `[a, b]`. A sphere
+    /// farther from that segment than its radius plus the capsule's, by a margin of 1e-9 of
+    /// the magnitudes involved, is missed by every ray. Non-finite input never culls.
+    #[inline(always)]
+    fn packet_misses(&self, p: &RayPacket, t_max: f64, settled: &LaneMask) -> bool {
+        if p.all(settled) {
+            return true;
+        }
+        let t_end = if t_max <= 1.0 { 1.0 } else { t_max };
+        if !t_end.is_finite() {
+            return false;
+        }
+        let (a, b) = p.segment_boxes(t_end, settled);
+        let r_box = a.radius.max(b.radius);
+        let axis = b.centre - a.centre;
+        let w = self.center - a.centre;
+        let aa = axis.length_squared();
+        let s = if aa > 0.0 {
+            (w.dot(axis) / aa).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let dist2 = (w - axis * s).length_squared();
+        let scale = a.centre.abs().max_element()
+            + b.centre.abs().max_element()
+            + self.center.abs().max_element()
+            + self.radius
+            + r_box;
+        let reach = self.radius + r_box + 1e-9 * scale;
+        dist2 > reach * reach
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`occluded_packet_lanes`] compiled for the widest SIMD the CPU has.
+    fn occluded_packet_simd(s: &Sphere, p: &RayPacket, t_max: f64, done: &mut LaneMask) => occluded_packet_lanes
+);
+
+/// [`Sphere::packet_misses`], then [`Sphere::intersect`]'s operations on every lane with its
+/// own origin terms (skipped when every lane starts outside and moves away, which the
+/// per-ray test rejects first).
+#[inline(always)]
+fn occluded_packet_lanes(s: &Sphere, p: &RayPacket, t_max: f64, done: &mut LaneMask) {
+    if s.packet_misses(p, t_max, done) {
+        return;
+    }
+    let len = p.len();
+    let mut away = [false; LANES];
+    for l in 0..LANES {
+        let f = DVec3::new(p.ox[l], p.oy[l], p.oz[l]) - s.center;
+        let d = DVec3::new(p.x[l], p.y[l], p.z[l]);
+        away[l] =
+            (f.length_squared() > s.radius * s.radius && f.dot(d) > 0.0) | (l >= len) | done[l];
+    }
+    if away.iter().all(|&a| a) {
+        return;
+    }
+    for l in 0..LANES {
+        let o = OriginTerms::new(s, DVec3::new(p.ox[l], p.oy[l], p.oz[l]));
+        let (t, ok) = o.root(DVec3::new(p.x[l], p.y[l], p.z[l]));
+        done[l] |= ok & (t < t_max) & (l < len);
+    }
 }
 
 /// Legacy sphere angles from the outward unit normal: `ax = atan2(n.y, n.x) / pi` in [0, 2),
@@ -543,9 +619,14 @@ mod tests {
             }
             let mut done = [false; LANES];
             s.occluded_bundle(&b, t_max, &mut done);
-            for (d, got) in dirs.iter().zip(&done) {
+            // The same rays as a packet (own origins: here all equal).
+            let rays: Vec<Ray> = dirs.iter().map(|d| Ray::new(origin, *d)).collect();
+            let mut packet_done = [false; LANES];
+            s.occluded_packet(&RayPacket::from_rays(&rays), t_max, &mut packet_done);
+            for (i, (d, got)) in dirs.iter().zip(&done).enumerate() {
                 let want = s.occluded(&Ray::new(origin, *d), t_max);
                 assert_eq!(*got, want);
+                assert_eq!(packet_done[i], want, "packet lane {i}");
                 hits += usize::from(want);
             }
         }

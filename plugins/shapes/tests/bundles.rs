@@ -3,7 +3,7 @@
 //! tables, for camera-like bundles (a narrow cone, often culled) and scattered ones.
 
 use proptest::prelude::*;
-use raystage_core::{DVec3, LANES, Ray, RayBundle, ShapeSet, ShapeTable};
+use raystage_core::{DVec3, LANES, Ray, RayBundle, RayPacket, ShapeSet, ShapeTable};
 use raystage_engine::SceneGeometry;
 use raystage_shapes::plane::{Plane, PlaneShape};
 use raystage_shapes::sphere::Sphere;
@@ -74,6 +74,43 @@ proptest! {
             let ray = Ray::new(origin, b.dir(l));
             prop_assert_eq!(got[l], g.closest(&ray, t_max), "closest, lane {}", l);
             prop_assert_eq!(blocked[l], g.occluded(&ray, t_max), "occluded, lane {}", l);
+        }
+    }
+}
+
+proptest! {
+    /// Shadow-ray packets (own origins, one target: a pixel's hit points toward a point
+    /// light, or scattered rays) answer as ray by ray, with some lanes inactive.
+    #[test]
+    fn occluded_packets_equal_ray_by_ray(
+        spheres in proptest::collection::vec((v3(), 0.05f64..3.0), 0..4),
+        planes in proptest::collection::vec((v3(), v3()), 0..2),
+        around in v3(),
+        spread in prop_oneof![Just(1e-3), Just(0.05), Just(2.0)],
+        jitter in proptest::collection::vec(v3(), LANES),
+        target in v3(),
+        scattered in proptest::bool::ANY,
+        inactive in proptest::collection::vec(proptest::bool::weighted(0.2), LANES),
+        len in 1usize..=LANES,
+    ) {
+        let planes: Vec<_> = planes
+            .into_iter()
+            .filter(|(_, n)| n.length() > 0.1)
+            .collect();
+        let g = geometry(&spheres, &planes);
+        let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
+        let mut p = RayPacket::new(len);
+        let mut active = [false; LANES];
+        for l in 0..len {
+            let origin = around + jitter[l] * spread;
+            let to = if scattered { target + jitter[(l + 3) % LANES] } else { target };
+            p.set_ray(l, &Ray::new(origin, to - origin));
+            active[l] = !inactive[l];
+        }
+        let blocked = g.occluded_packet(&p, t_max, &active);
+        for l in 0..LANES {
+            let want = l < len && active[l] && g.occluded(&p.ray(l), t_max);
+            prop_assert_eq!(blocked[l], want, "lane {}", l);
         }
     }
 }

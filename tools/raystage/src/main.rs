@@ -390,6 +390,7 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
         capture: false,
         // Only the summary, the error image and the JSON report read the estimate.
         no_error_estimate: quiet && o.error_image.is_none() && o.stats_json.is_none(),
+        per_sample_shading: false,
     });
     let pool = pool(threads)?;
     let report = match &progressive {

@@ -17,11 +17,12 @@ use raystage_core::{
 mod light_lanes;
 
 use light_lanes::{LightLanes, LightSetup, light_lanes};
-use raystage_core::LANES;
+use raystage_core::{LANES, RayPacket};
 
 use super::lights::Lights;
 use super::link::Shading;
 use crate::stage::PlanInput;
+use crate::tables::Material;
 use crate::{Counters, FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, Tile};
 
 /// The stage.
@@ -171,42 +172,62 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let mut counters = Counters::default();
     let capture = tile.capture.is_some();
     let set = super::camera::sample_set(frame);
+    let lanes = shader.point_lights_only() && !frame.modes.per_sample_shading;
+    let mut scratch = lanes.then(|| {
+        Box::new(LaneScratch {
+            surf: [SurfaceHit::default(); LANES],
+            packet: RayPacket::new(0),
+        })
+    });
     for i in 0..tile.pixel_count() {
         let pixel_sampler = set.pixel(tile.global_pixel(i));
         let samples_before = counters.light_samples;
-        let (mut deepest, mut direct) = (0u32, Rgb::ZERO);
-        for s in 0..spp {
-            let k = i * spp as usize + s as usize;
-            let mut state = SampleState {
-                rng: LazySampler::Pending(pixel_sampler, s),
-                occlusion_calls: 0,
-                counters: &mut counters,
-                deepest: 0,
-                direct: None,
-                want_direct: capture && s == 0,
-                rays_left: RAY_BUDGET,
-            };
-            let ray = &tile.rays[k];
-            // The colour is written into its slot directly: returned by value and then
-            // pushed, it was copied in wider pieces just after being written (a
-            // store-forwarding stall per sample).
-            tile.samples.push(Rgb::ZERO);
-            let c = tile.samples.last_mut().expect("just pushed");
-            match &tile.hits[k] {
-                None => *c = sky(ray),
-                Some(hit) => *c = shader.shade_hit(ray, hit, recursion, &mut state),
+        let mut out = SampleOut {
+            samples: &mut tile.samples,
+            valid: &mut tile.valid,
+            deepest: 0,
+            direct: Rgb::ZERO,
+        };
+        let first = i * spp as usize;
+        if let Some(scratch) = &mut scratch {
+            let mut s0 = 0;
+            while s0 < spp {
+                let m = ((spp - s0) as usize).min(LANES);
+                let k = first + s0 as usize;
+                shader.shade_lanes(
+                    &tile.rays[k..k + m],
+                    &tile.hits[k..k + m],
+                    pixel_sampler,
+                    s0,
+                    capture,
+                    &mut counters,
+                    scratch,
+                    &mut out,
+                );
+                s0 += m as u32;
             }
-            deepest = deepest.max(state.deepest);
-            if let Some(d) = state.direct {
-                direct = d;
+        } else {
+            for s in 0..spp {
+                let k = first + s as usize;
+                let mut state = SampleState {
+                    rng: LazySampler::Pending(pixel_sampler, s),
+                    occlusion_calls: 0,
+                    counters: &mut counters,
+                    deepest: 0,
+                    direct: None,
+                    want_direct: capture && s == 0,
+                    rays_left: RAY_BUDGET,
+                };
+                let ray = &tile.rays[k];
+                let c = match &tile.hits[k] {
+                    None => sky(ray),
+                    Some(hit) => shader.shade_hit(ray, hit, recursion, &mut state),
+                };
+                let (deepest, direct) = (state.deepest, state.direct);
+                out.push(c, deepest, direct, &mut counters);
             }
-            let ok = c.is_finite();
-            if !ok {
-                counters.nonfinite_dropped += 1;
-                *c = Rgb::ZERO;
-            }
-            tile.valid.push(ok);
         }
+        let (deepest, direct) = (out.deepest, out.direct);
         if let Some(c) = &mut tile.capture {
             c.light_samples
                 .push((counters.light_samples - samples_before) as u32);
@@ -215,6 +236,39 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         }
     }
     tile.counters.add(&counters);
+}
+
+/// Per-lane buffers of [`Shader::shade_lanes`], made once per tile: clearing them for every
+/// pixel filled the store buffer.
+struct LaneScratch {
+    surf: [SurfaceHit; LANES],
+    packet: RayPacket,
+}
+
+/// Where shaded samples go: the tile's sample and validity buffers, and the pixel's deepest
+/// bounce and primary lighting for the capture.
+struct SampleOut<'a> {
+    samples: &'a mut Vec<Rgb>,
+    valid: &'a mut Vec<bool>,
+    deepest: u32,
+    direct: Rgb,
+}
+
+impl SampleOut<'_> {
+    /// Records one sample's colour (non-finite colours are dropped to zero and counted).
+    #[inline]
+    fn push(&mut self, c: Rgb, deepest: u32, direct: Option<Rgb>, counters: &mut Counters) {
+        self.deepest = self.deepest.max(deepest);
+        if let Some(d) = direct {
+            self.direct = d;
+        }
+        let ok = c.is_finite();
+        if !ok {
+            counters.nonfinite_dropped += 1;
+        }
+        self.samples.push(if ok { c } else { Rgb::ZERO });
+        self.valid.push(ok);
+    }
 }
 
 /// A light's running estimate: the sum of its samples and their range.
@@ -327,50 +381,192 @@ impl Shader<'_> {
 
     fn shade_hit(&self, ray: &Ray, hit: &SceneHit, depth: u32, st: &mut SampleState<'_>) -> Rgb {
         let m = &self.shading.materials[hit.object as usize];
-        // Texture coordinates only where a texture reads them.
-        let s = if m.texture.is_some() {
-            self.geometry.surface(ray, hit)
-        } else {
-            self.geometry.surface_geometry(ray, hit)
-        };
+        let s = self.hit_surface(ray, hit, m);
         st.deepest = st.deepest.max(self.settings.recursion - depth);
-        let surface = &m.surface;
-        let d = ray.dir;
         let mut col = Rgb::ZERO;
-        if surface.reflection < 1.0 {
-            let c = match m.texture {
-                None => m.color,
-                Some(t) => {
-                    st.counters.texture_lookups += 1;
-                    self.shading.textures[t as usize].eval(&s)
-                }
-            };
-            let l = if surface.unlit {
+        if m.surface.reflection < 1.0 {
+            let c = self.own_colour(m, &s, st.counters);
+            let l = if m.surface.unlit {
                 Rgb::ONE
             } else {
-                self.lighting(&s, d, st)
+                self.lighting(&s, ray.dir, st)
             };
             if st.want_direct && depth == self.settings.recursion {
                 st.direct = Some(l);
             }
             col = c * l;
         }
+        self.secondary(ray, &s, m, depth, col, st)
+    }
+
+    /// The hit's surface data (texture coordinates only where material `m`'s texture reads
+    /// them). Returned alone, not in a tuple: moving it out of one copied it in wider pieces
+    /// just after the shape wrote it (a store-forwarding stall).
+    #[inline(always)]
+    fn hit_surface(&self, ray: &Ray, hit: &SceneHit, m: &Material) -> SurfaceHit {
+        if m.texture.is_some() {
+            self.geometry.surface(ray, hit)
+        } else {
+            self.geometry.surface_geometry(ray, hit)
+        }
+    }
+
+    /// The surface's own colour: its texture's, else its constant colour.
+    #[inline(always)]
+    fn own_colour(&self, m: &Material, s: &SurfaceHit, counters: &mut Counters) -> Rgb {
+        match m.texture {
+            None => m.color,
+            Some(t) => {
+                counters.texture_lookups += 1;
+                self.shading.textures[t as usize].eval(s)
+            }
+        }
+    }
+
+    /// What follows the local colour `col` of a hit: reflection, refraction (depth
+    /// permitting) and ambient occlusion.
+    #[inline(always)]
+    fn secondary(
+        &self,
+        ray: &Ray,
+        s: &SurfaceHit,
+        m: &Material,
+        depth: u32,
+        mut col: Rgb,
+        st: &mut SampleState<'_>,
+    ) -> Rgb {
+        let surface = &m.surface;
+        let d = ray.dir;
         if depth > 0 && surface.reflection > 0.0 && st.take_ray() {
             let r = d - 2.0 * d.dot(s.n) * s.n;
             st.counters.reflection_rays += 1;
-            col += self.cast(&spawn(&s, r), depth - 1, st) * (surface.reflection * 0.75);
+            col += self.cast(&spawn(s, r), depth - 1, st) * (surface.reflection * 0.75);
         }
         if depth > 0 && self.features.refraction && surface.opacity > 0.0 && st.take_ray() {
             let t =
                 refract(d, s.n, surface.refraction).unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
             st.counters.refraction_rays += 1;
-            let through = self.cast(&spawn(&s, t), depth - 1, st);
+            let through = self.cast(&spawn(s, t), depth - 1, st);
             col = (1.0 - surface.opacity) * col + surface.opacity * through;
         }
         if self.features.occlusion && !surface.unlit {
-            col *= 0.5 + self.occlusion(&s, d, st) / 2.0;
+            col *= 0.5 + self.occlusion(s, d, st) / 2.0;
         }
         col
+    }
+
+    /// Whether every light is lit by one shadow ray to its centre (no soft shadows, not
+    /// forced): lighting then draws no random numbers, so a pixel's primary hits can be lit
+    /// together ([`Shader::shade_lanes`]).
+    fn point_lights_only(&self) -> bool {
+        !(self.features.soft_shadows || self.features.forced_light_samples)
+    }
+
+    /// Samples `s0..s0 + rays.len()` of one pixel (at most [`LANES`]), as per-sample
+    /// [`Shader::shade_hit`] would shade them, with the primary hits' shadow rays to each
+    /// point light tested as one packet ([`SceneGeometry::occluded_packet`]). Requires
+    /// [`Shader::point_lights_only`]. Each sample's colour and validity are pushed to `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn shade_lanes(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<SceneHit>],
+        pixel: raystage_core::sampler::PixelSampler,
+        s0: u32,
+        want_direct: bool,
+        counters: &mut Counters,
+        scratch: &mut LaneScratch,
+        out: &mut SampleOut,
+    ) {
+        debug_assert!(self.point_lights_only() && rays.len() <= LANES);
+        let n = rays.len();
+        let recursion = self.settings.recursion;
+        // Primary surfaces, their own colours, and which need lighting.
+        let mut mat: [Option<&Material>; LANES] = [None; LANES];
+        let LaneScratch { surf, packet } = scratch;
+        let mut own = [Rgb::ZERO; LANES];
+        let mut lit = [false; LANES];
+        for l in 0..n {
+            if let Some(hit) = &hits[l] {
+                let m = &self.shading.materials[hit.object as usize];
+                self.geometry
+                    .surface_to(&rays[l], hit, m.texture.is_some(), &mut surf[l]);
+                if m.surface.reflection < 1.0 {
+                    own[l] = self.own_colour(m, &surf[l], counters);
+                    lit[l] = !m.surface.unlit;
+                }
+                mat[l] = Some(m);
+            }
+        }
+        // Lighting, light by light: [`Shader::light_sample`]'s values, one packet per light.
+        let mut light = [self.settings.ambient; LANES];
+        if lit.iter().any(|&x| x) {
+            // Lanes that cast nothing keep stale rays: they are inactive.
+            packet.reset(n);
+            for li in self.lights {
+                let mut cast = [false; LANES];
+                let mut dot = [0.0; LANES];
+                let mut to_light = [DVec3::ZERO; LANES];
+                for l in 0..n {
+                    if !lit[l] {
+                        continue;
+                    }
+                    let s = &surf[l];
+                    counters.light_samples += 1;
+                    let target = li.position;
+                    to_light[l] = target - s.p;
+                    dot[l] = s.shading_n.dot(to_light[l]);
+                    let c = s.n.dot(rays[l].dir);
+                    if (dot[l] < 0.0) == (c < 0.0) {
+                        continue; // the light is on the other side from the viewer
+                    }
+                    let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light[l]);
+                    packet.set_ray(l, &Ray::new(origin, target - origin));
+                    cast[l] = true;
+                    counters.shadow_rays += 1;
+                }
+                let blocked = self.geometry.occluded_packet(packet, SHADOW_T_MAX, &cast);
+                for l in 0..n {
+                    if lit[l] {
+                        let v = if cast[l] && !blocked[l] {
+                            lambert(dot[l], to_light[l])
+                        } else {
+                            0.0
+                        };
+                        light[l] += li.color * li.intensity * v;
+                    }
+                }
+            }
+        }
+        // The rest, sample by sample in order.
+        for l in 0..n {
+            let s = s0 + l as u32;
+            let mut st = SampleState {
+                rng: LazySampler::Pending(pixel, s),
+                occlusion_calls: 0,
+                counters,
+                deepest: 0,
+                direct: None,
+                want_direct: want_direct && s == 0,
+                rays_left: RAY_BUDGET,
+            };
+            let c = match mat[l] {
+                None => sky(&rays[l]),
+                Some(m) => {
+                    let mut col = Rgb::ZERO;
+                    if m.surface.reflection < 1.0 {
+                        let lt = if m.surface.unlit { Rgb::ONE } else { light[l] };
+                        if st.want_direct {
+                            st.direct = Some(lt);
+                        }
+                        col = own[l] * lt;
+                    }
+                    self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st)
+                }
+            };
+            let (deepest, direct) = (st.deepest, st.direct);
+            out.push(c, deepest, direct, counters);
+        }
     }
 
     fn lighting(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> Rgb {
