@@ -10,6 +10,10 @@ use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
 /// defaults.
 pub trait Shape: Send + Sync + 'static {
+    /// Whether [`Shape::occluded_packet`] tests the lanes together (SIMD), so that shading
+    /// gains by batching shadow rays into packets; the default per-ray loop does not.
+    const PACKET_LANES: bool = false;
+
     /// The closest hit with `0 < t < t_max`, if any. Must be NaN-safe: an invalid ray misses.
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit>;
 
@@ -186,6 +190,11 @@ pub trait ShapeSet: Send + Sync {
                 *done = self.occluded(&packet.ray(l), t_max);
             }
         }
+    }
+
+    /// Whether [`ShapeSet::occluded_packet`] tests the lanes together ([`Shape::PACKET_LANES`]).
+    fn packet_lanes(&self) -> bool {
+        false
     }
 
     /// Merges this table's closest hit of every `active` ray of `bundle` into `best` (as
@@ -482,6 +491,10 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
                 break;
             }
         }
+    }
+
+    fn packet_lanes(&self) -> bool {
+        S::PACKET_LANES
     }
 
     fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {

@@ -155,6 +155,14 @@ impl SceneGeometry {
         self.top.is_some()
     }
 
+    /// Whether [`SceneGeometry::occluded_packet`] tests packets in SIMD lanes: no top level,
+    /// and every table batches ([`ShapeSet::packet_lanes`]). Otherwise packets go ray by ray
+    /// and batching shadow rays only costs.
+    #[must_use]
+    pub fn packets_pay_off(&self) -> bool {
+        self.top.is_none() && self.sets.iter().all(|s| s.packet_lanes())
+    }
+
     /// The tables.
     #[must_use]
     pub fn sets(&self) -> &[Box<dyn ShapeSet>] {

@@ -74,6 +74,8 @@ impl PlaneShape {
 }
 
 impl Shape for PlaneShape {
+    const PACKET_LANES: bool = true;
+
     #[inline]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
         let denom = ray.dir.dot(self.n);

@@ -157,6 +157,8 @@ impl Sphere {
 }
 
 impl Shape for Sphere {
+    const PACKET_LANES: bool = true;
+
     #[inline(always)]
     fn intersect(&self, ray: &Ray, t_max: f64) -> Option<ShapeHit> {
         let (t0, t1, t_err2) = self.roots(ray)?;

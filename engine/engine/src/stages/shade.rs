@@ -172,7 +172,8 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let mut counters = Counters::default();
     let capture = tile.capture.is_some();
     let set = super::camera::sample_set(frame);
-    let lanes = shader.point_lights_only() && !frame.modes.per_sample_shading;
+    let lanes =
+        shader.point_lights_only() && geometry.packets_pay_off() && !frame.modes.per_sample_shading;
     let mut scratch = lanes.then(|| {
         Box::new(LaneScratch {
             surf: [SurfaceHit::default(); LANES],
@@ -219,12 +220,13 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
                     rays_left: RAY_BUDGET,
                 };
                 let ray = &tile.rays[k];
-                let c = match &tile.hits[k] {
-                    None => sky(ray),
-                    Some(hit) => shader.shade_hit(ray, hit, recursion, &mut state),
-                };
+                let c = out.slot();
+                match &tile.hits[k] {
+                    None => *c = sky(ray),
+                    Some(hit) => *c = shader.shade_hit(ray, hit, recursion, &mut state),
+                }
                 let (deepest, direct) = (state.deepest, state.direct);
-                out.push(c, deepest, direct, &mut counters);
+                out.finish(deepest, direct, &mut counters);
             }
         }
         let (deepest, direct) = (out.deepest, out.direct);
@@ -255,18 +257,29 @@ struct SampleOut<'a> {
 }
 
 impl SampleOut<'_> {
-    /// Records one sample's colour (non-finite colours are dropped to zero and counted).
+    /// The next sample's colour slot. The colour is written into it directly: returned by
+    /// value and then pushed, it was copied in wider pieces just after being written (a
+    /// store-forwarding stall per sample).
     #[inline]
-    fn push(&mut self, c: Rgb, deepest: u32, direct: Option<Rgb>, counters: &mut Counters) {
+    fn slot(&mut self) -> &mut Rgb {
+        self.samples.push(Rgb::ZERO);
+        self.samples.last_mut().expect("just pushed")
+    }
+
+    /// Finishes the sample just written into [`SampleOut::slot`] (a non-finite colour is
+    /// dropped to zero and counted).
+    #[inline]
+    fn finish(&mut self, deepest: u32, direct: Option<Rgb>, counters: &mut Counters) {
         self.deepest = self.deepest.max(deepest);
         if let Some(d) = direct {
             self.direct = d;
         }
+        let c = self.samples.last_mut().expect("slot taken");
         let ok = c.is_finite();
         if !ok {
             counters.nonfinite_dropped += 1;
+            *c = Rgb::ZERO;
         }
-        self.samples.push(if ok { c } else { Rgb::ZERO });
         self.valid.push(ok);
     }
 }
@@ -425,7 +438,7 @@ impl Shader<'_> {
 
     /// What follows the local colour `col` of a hit: reflection, refraction (depth
     /// permitting) and ambient occlusion.
-    #[inline(always)]
+    #[inline]
     fn secondary(
         &self,
         ray: &Ray,
@@ -550,8 +563,9 @@ impl Shader<'_> {
                 want_direct: want_direct && s == 0,
                 rays_left: RAY_BUDGET,
             };
-            let c = match mat[l] {
-                None => sky(&rays[l]),
+            let c = out.slot();
+            match mat[l] {
+                None => *c = sky(&rays[l]),
                 Some(m) => {
                     let mut col = Rgb::ZERO;
                     if m.surface.reflection < 1.0 {
@@ -561,11 +575,11 @@ impl Shader<'_> {
                         }
                         col = own[l] * lt;
                     }
-                    self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st)
+                    *c = self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st);
                 }
-            };
+            }
             let (deepest, direct) = (st.deepest, st.direct);
-            out.push(c, deepest, direct, counters);
+            out.finish(deepest, direct, counters);
         }
     }
 
