@@ -291,7 +291,8 @@ impl RayPacket {
 
 /// Whether the first `len` flags of `mask` are all set.
 #[inline]
-fn all_below(mask: &LaneMask, len: usize) -> bool {
+#[must_use]
+pub fn all_below(mask: &LaneMask, len: usize) -> bool {
     // The 16 flags as the bytes of one integer (`bool` is 0 or 1): no loop, no branch.
     const { assert!(LANES == 16) };
     let v = u128::from_le_bytes(mask.map(u8::from));

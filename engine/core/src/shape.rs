@@ -227,7 +227,7 @@ pub trait ShapeSet: Send + Sync {
 }
 
 /// Per-lane results of [`Shape::intersect_bundle`].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct LaneHits {
     /// Lane hit.
     pub hit: LaneMask,
@@ -237,17 +237,6 @@ pub struct LaneHits {
     pub param: [crate::DVec2; LANES],
     /// Sub-primitive of hit lanes ([`ShapeHit::sub`]).
     pub sub: [u32; LANES],
-}
-
-impl Default for LaneHits {
-    fn default() -> Self {
-        Self {
-            hit: [false; LANES],
-            t: [0.0; LANES],
-            param: [crate::DVec2::ZERO; LANES],
-            sub: [0; LANES],
-        }
-    }
 }
 
 impl LaneHits {
@@ -262,7 +251,7 @@ impl LaneHits {
 }
 
 /// The closest hit so far of each ray of a bundle ([`ShapeSet::closest_bundle`]).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct BundleHits {
     /// Lane has a hit.
     pub found: LaneMask,
@@ -278,20 +267,6 @@ pub struct BundleHits {
     pub param: [crate::DVec2; LANES],
     /// The sub-primitive ([`ShapeHit::sub`]).
     pub sub: [u32; LANES],
-}
-
-impl Default for BundleHits {
-    fn default() -> Self {
-        Self {
-            found: [false; LANES],
-            t: [0.0; LANES],
-            object: [0; LANES],
-            set: [0; LANES],
-            prim: [0; LANES],
-            param: [crate::DVec2::ZERO; LANES],
-            sub: [0; LANES],
-        }
-    }
 }
 
 impl BundleHits {

@@ -412,27 +412,14 @@ impl SceneGeometry {
     /// are shared; with a top-level BVH the rays go one by one.
     #[must_use]
     pub fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, active: &LaneMask) -> LaneMask {
-        let mut out = [false; LANES];
-        if self.top.is_some() {
-            for (i, o) in out.iter_mut().enumerate().take(bundle.len()) {
-                *o = active[i] && self.occluded(&bundle.ray(i), t_max);
-            }
-            return out;
-        }
-        // Invalid rays are never occluded, and inactive ones are not asked about: both start
-        // done so that no table tests them, and are cleared at the end.
-        let skip = skipped_lanes(bundle, active);
-        out = skip;
-        for set in &self.sets {
-            if bundle.all(&out) {
-                break;
-            }
-            set.occluded_bundle(bundle, t_max, &mut out);
-        }
-        for i in 0..LANES {
-            out[i] &= !skip[i];
-        }
-        out
+        self.occluded_lanes(
+            bundle.len(),
+            active,
+            |l| bundle.ray(l),
+            || skipped_lanes(bundle, active),
+            |set, done| set.occluded_bundle(bundle, t_max, done),
+            t_max,
+        )
     }
 
     /// [`SceneGeometry::occluded`] for the `active` rays of a packet (each with its own
@@ -441,20 +428,43 @@ impl SceneGeometry {
     /// table tests the whole packet; with one, ray by ray.
     #[must_use]
     pub fn occluded_packet(&self, packet: &RayPacket, t_max: f64, active: &LaneMask) -> LaneMask {
+        self.occluded_lanes(
+            packet.len(),
+            active,
+            |l| packet.ray(l),
+            || skipped_packet_lanes(packet, active),
+            |set, done| set.occluded_packet(packet, t_max, done),
+            t_max,
+        )
+    }
+
+    /// The shared body of the batched shadow queries: ray by ray through a top level, else
+    /// the lanes to skip (invalid rays are never occluded, inactive ones are not asked about)
+    /// start done, each table settles what it occludes, and the skipped lanes are cleared.
+    #[inline(always)]
+    fn occluded_lanes(
+        &self,
+        len: usize,
+        active: &LaneMask,
+        ray: impl Fn(usize) -> Ray,
+        skipped: impl FnOnce() -> LaneMask,
+        test: impl Fn(&dyn ShapeSet, &mut LaneMask),
+        t_max: f64,
+    ) -> LaneMask {
         let mut out = [false; LANES];
         if self.top.is_some() {
-            for (l, o) in out.iter_mut().enumerate().take(packet.len()) {
-                *o = active[l] && self.occluded(&packet.ray(l), t_max);
+            for (l, o) in out.iter_mut().enumerate().take(len) {
+                *o = active[l] && self.occluded(&ray(l), t_max);
             }
             return out;
         }
-        let skip = skipped_packet_lanes(packet, active);
+        let skip = skipped();
         out = skip;
         for set in &self.sets {
-            if packet.all(&out) {
+            if raystage_core::bundle::all_below(&out, len) {
                 break;
             }
-            set.occluded_packet(packet, t_max, &mut out);
+            test(&**set, &mut out);
         }
         for l in 0..LANES {
             out[l] &= !skip[l];

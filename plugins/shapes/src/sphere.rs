@@ -533,7 +533,7 @@ mod tests {
             seed = raystage_core::sampling::mix64(seed.wrapping_add(1));
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        let (mut culled, mut kept, mut hits) = (0, 0, 0);
+        let mut tally = [0usize; 3];
         for _ in 0..20000 {
             let s = Sphere {
                 center: DVec3::new(u() * 10.0, u() * 10.0, u() * 10.0),
@@ -553,21 +553,9 @@ mod tests {
                         - origin
                 })
                 .collect();
-            let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
-            let b = RayBundle::from_dirs(origin, &dirs);
-            if s.bundle_misses(&b, t_max) {
-                culled += 1;
-            } else {
-                kept += 1;
-            }
-            let mut done = [false; LANES];
-            s.occluded_bundle(&b, t_max, &mut done);
-            for (d, got) in dirs.iter().zip(&done) {
-                let want = s.occluded(&Ray::new(origin, *d), t_max);
-                assert_eq!(*got, want);
-                hits += usize::from(want);
-            }
+            check_light_bundle(&s, origin, &dirs, &mut tally);
         }
+        let [culled, kept, hits] = tally;
         assert!(
             culled > 1000 && kept > 1000 && hits > 1000,
             "{culled} {kept} {hits}"
@@ -584,7 +572,7 @@ mod tests {
             seed = raystage_core::sampling::mix64(seed.wrapping_add(1));
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        let (mut culled, mut kept, mut hits) = (0, 0, 0);
+        let mut tally = [0usize; 3];
         for _ in 0..20000 {
             let r = 10f64.powf(u() * 4.0 - 2.0);
             let s = Sphere {
@@ -612,30 +600,33 @@ mod tests {
                         - origin
                 })
                 .collect();
-            let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
-            let b = RayBundle::from_dirs(origin, &dirs);
-            if s.bundle_misses(&b, t_max) {
-                culled += 1;
-            } else {
-                kept += 1;
-            }
-            let mut done = [false; LANES];
-            s.occluded_bundle(&b, t_max, &mut done);
-            // The same rays as a packet (own origins: here all equal).
-            let rays: Vec<Ray> = dirs.iter().map(|d| Ray::new(origin, *d)).collect();
-            let mut packet_done = [false; LANES];
-            s.occluded_packet(&RayPacket::from_rays(&rays), t_max, &mut packet_done);
-            for (i, (d, got)) in dirs.iter().zip(&done).enumerate() {
-                let want = s.occluded(&Ray::new(origin, *d), t_max);
-                assert_eq!(*got, want);
-                assert_eq!(packet_done[i], want, "packet lane {i}");
-                hits += usize::from(want);
-            }
+            check_light_bundle(&s, origin, &dirs, &mut tally);
         }
+        let [culled, kept, hits] = tally;
         assert!(
             culled > 1000 && kept > 1000 && hits > 1000,
             "{culled} {kept} {hits}"
         );
+    }
+
+    /// One shadow-ray bundle (to light points) against the per-ray answers, as a bundle and
+    /// as a packet; tallies `[culled, kept, rays hit]`.
+    fn check_light_bundle(s: &Sphere, origin: DVec3, dirs: &[DVec3], tally: &mut [usize; 3]) {
+        let t_max = 1.0 - 1.0 / f64::from(1u32 << 30);
+        let b = RayBundle::from_dirs(origin, dirs);
+        tally[usize::from(!s.bundle_misses(&b, t_max))] += 1;
+        let mut done = [false; LANES];
+        s.occluded_bundle(&b, t_max, &mut done);
+        // The same rays as a packet (own origins: here all equal).
+        let rays: Vec<Ray> = dirs.iter().map(|d| Ray::new(origin, *d)).collect();
+        let mut packet_done = [false; LANES];
+        s.occluded_packet(&RayPacket::from_rays(&rays), t_max, &mut packet_done);
+        for (i, r) in rays.iter().enumerate() {
+            let want = s.occluded(r, t_max);
+            assert_eq!(done[i], want, "bundle lane {i}");
+            assert_eq!(packet_done[i], want, "packet lane {i}");
+            tally[2] += usize::from(want);
+        }
     }
 
     proptest! {

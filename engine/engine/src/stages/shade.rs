@@ -553,6 +553,13 @@ impl Shader<'_> {
         }
         // The rest, sample by sample in order.
         for l in 0..n {
+            let c = out.slot();
+            let Some(m) = mat[l] else {
+                // The sky needs no sample state.
+                *c = sky(&rays[l]);
+                out.finish(0, None, counters);
+                continue;
+            };
             let s = s0 + l as u32;
             let mut st = SampleState {
                 rng: LazySampler::Pending(pixel, s),
@@ -563,21 +570,15 @@ impl Shader<'_> {
                 want_direct: want_direct && s == 0,
                 rays_left: RAY_BUDGET,
             };
-            let c = out.slot();
-            match mat[l] {
-                None => *c = sky(&rays[l]),
-                Some(m) => {
-                    let mut col = Rgb::ZERO;
-                    if m.surface.reflection < 1.0 {
-                        let lt = if m.surface.unlit { Rgb::ONE } else { light[l] };
-                        if st.want_direct {
-                            st.direct = Some(lt);
-                        }
-                        col = own[l] * lt;
-                    }
-                    *c = self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st);
+            let mut col = Rgb::ZERO;
+            if m.surface.reflection < 1.0 {
+                let lt = if m.surface.unlit { Rgb::ONE } else { light[l] };
+                if st.want_direct {
+                    st.direct = Some(lt);
                 }
+                col = own[l] * lt;
             }
+            *c = self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st);
             let (deepest, direct) = (st.deepest, st.direct);
             out.finish(deepest, direct, counters);
         }
