@@ -547,19 +547,9 @@ mod tests {
             let miss = s.radius + h * 3f64.sqrt() + (u() - 0.5) * 0.5;
             let through = s.center + side * miss;
             let light = origin + (through - origin) * (1.2 + u());
-            let dirs: Vec<DVec3> = (0..16)
-                .map(|_| {
-                    light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * h
-                        - origin
-                })
-                .collect();
-            check_light_bundle(&s, origin, &dirs, &mut tally);
+            check_light_bundle(&s, origin, &cube_dirs(&mut u, light, h, origin), &mut tally);
         }
-        let [culled, kept, hits] = tally;
-        assert!(
-            culled > 1000 && kept > 1000 && hits > 1000,
-            "{culled} {kept} {hits}"
-        );
+        assert_both_outcomes(tally);
     }
 
     /// Light-sample bundles leaving a point on the sphere (its spawned shadow-ray origin on
@@ -594,15 +584,30 @@ mod tests {
             let half = dist * 0.05 * u();
             let side = if u() < 0.8 { sh.n } else { -sh.n };
             let origin = offset_ray_origin(sh.p, sh.p_error, sh.n, side);
-            let dirs: Vec<DVec3> = (0..LANES)
-                .map(|_| {
-                    light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * half
-                        - origin
-                })
-                .collect();
+            let dirs = cube_dirs(&mut u, light, half, origin);
             check_light_bundle(&s, origin, &dirs, &mut tally);
         }
-        let [culled, kept, hits] = tally;
+        assert_both_outcomes(tally);
+    }
+
+    /// Directions from `origin` to `LANES` random points of the cube of half-size `half`
+    /// around `light`.
+    fn cube_dirs(
+        u: &mut impl FnMut() -> f64,
+        light: DVec3,
+        half: f64,
+        origin: DVec3,
+    ) -> Vec<DVec3> {
+        (0..LANES)
+            .map(|_| {
+                light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * half
+                    - origin
+            })
+            .collect()
+    }
+
+    /// Culled and kept bundles and hit rays all occur often (the tests are not vacuous).
+    fn assert_both_outcomes([culled, kept, hits]: [usize; 3]) {
         assert!(
             culled > 1000 && kept > 1000 && hits > 1000,
             "{culled} {kept} {hits}"
