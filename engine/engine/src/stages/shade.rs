@@ -14,9 +14,11 @@ use raystage_core::{
     DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Sampler, Surface, SurfaceHit,
 };
 
+mod area_light;
 mod light_lanes;
+mod pixel_lanes;
 
-use light_lanes::{LightLanes, LightSetup, light_lanes};
+use pixel_lanes::LaneScratch;
 use raystage_core::{LANES, RayPacket};
 
 use super::lights::Lights;
@@ -240,13 +242,6 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     tile.counters.add(&counters);
 }
 
-/// Per-lane buffers of [`Shader::shade_lanes`], made once per tile: clearing them for every
-/// pixel filled the store buffer.
-struct LaneScratch {
-    surf: [SurfaceHit; LANES],
-    packet: RayPacket,
-}
-
 /// Where shaded samples go: the tile's sample and validity buffers, and the pixel's deepest
 /// bounce and primary lighting for the capture.
 struct SampleOut<'a> {
@@ -282,14 +277,6 @@ impl SampleOut<'_> {
         }
         self.valid.push(ok);
     }
-}
-
-/// A light's running estimate: the sum of its samples and their range.
-#[derive(Clone, Copy)]
-struct LightSum {
-    sum: f64,
-    lo: f64,
-    hi: f64,
 }
 
 /// Shadow rays test `0 < t < 1 - 2^-30` of the segment to the light (pbrt's shadow epsilon,
@@ -468,122 +455,6 @@ impl Shader<'_> {
         col
     }
 
-    /// Whether every light is lit by one shadow ray to its centre (no soft shadows, not
-    /// forced): lighting then draws no random numbers, so a pixel's primary hits can be lit
-    /// together ([`Shader::shade_lanes`]).
-    fn point_lights_only(&self) -> bool {
-        !(self.features.soft_shadows || self.features.forced_light_samples)
-    }
-
-    /// Samples `s0..s0 + rays.len()` of one pixel (at most [`LANES`]), as per-sample
-    /// [`Shader::shade_hit`] would shade them, with the primary hits' shadow rays to each
-    /// point light tested as one packet ([`SceneGeometry::occluded_packet`]). Requires
-    /// [`Shader::point_lights_only`]. Each sample's colour and validity are pushed to `out`.
-    #[allow(clippy::too_many_arguments)]
-    fn shade_lanes(
-        &self,
-        rays: &[Ray],
-        hits: &[Option<SceneHit>],
-        pixel: raystage_core::sampler::PixelSampler,
-        s0: u32,
-        want_direct: bool,
-        counters: &mut Counters,
-        scratch: &mut LaneScratch,
-        out: &mut SampleOut,
-    ) {
-        debug_assert!(self.point_lights_only() && rays.len() <= LANES);
-        let n = rays.len();
-        let recursion = self.settings.recursion;
-        // Primary surfaces, their own colours, and which need lighting.
-        let mut mat: [Option<&Material>; LANES] = [None; LANES];
-        let LaneScratch { surf, packet } = scratch;
-        let mut own = [Rgb::ZERO; LANES];
-        let mut lit = [false; LANES];
-        for l in 0..n {
-            if let Some(hit) = &hits[l] {
-                let m = &self.shading.materials[hit.object as usize];
-                self.geometry
-                    .surface_to(&rays[l], hit, m.texture.is_some(), &mut surf[l]);
-                if m.surface.reflection < 1.0 {
-                    own[l] = self.own_colour(m, &surf[l], counters);
-                    lit[l] = !m.surface.unlit;
-                }
-                mat[l] = Some(m);
-            }
-        }
-        // Lighting, light by light: [`Shader::light_sample`]'s values, one packet per light.
-        let mut light = [self.settings.ambient; LANES];
-        if lit.iter().any(|&x| x) {
-            // Lanes that cast nothing keep stale rays: they are inactive.
-            packet.reset(n);
-            for li in self.lights {
-                let mut cast = [false; LANES];
-                let mut dot = [0.0; LANES];
-                let mut to_light = [DVec3::ZERO; LANES];
-                for l in 0..n {
-                    if !lit[l] {
-                        continue;
-                    }
-                    let s = &surf[l];
-                    counters.light_samples += 1;
-                    let target = li.position;
-                    to_light[l] = target - s.p;
-                    dot[l] = s.shading_n.dot(to_light[l]);
-                    let c = s.n.dot(rays[l].dir);
-                    if (dot[l] < 0.0) == (c < 0.0) {
-                        continue; // the light is on the other side from the viewer
-                    }
-                    let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light[l]);
-                    packet.set_ray(l, &Ray::new(origin, target - origin));
-                    cast[l] = true;
-                    counters.shadow_rays += 1;
-                }
-                let blocked = self.geometry.occluded_packet(packet, SHADOW_T_MAX, &cast);
-                for l in 0..n {
-                    if lit[l] {
-                        let v = if cast[l] && !blocked[l] {
-                            lambert(dot[l], to_light[l])
-                        } else {
-                            0.0
-                        };
-                        light[l] += li.color * li.intensity * v;
-                    }
-                }
-            }
-        }
-        // The rest, sample by sample in order.
-        for l in 0..n {
-            let c = out.slot();
-            let Some(m) = mat[l] else {
-                // The sky needs no sample state.
-                *c = sky(&rays[l]);
-                out.finish(0, None, counters);
-                continue;
-            };
-            let s = s0 + l as u32;
-            let mut st = SampleState {
-                rng: LazySampler::Pending(pixel, s),
-                occlusion_calls: 0,
-                counters,
-                deepest: 0,
-                direct: None,
-                want_direct: want_direct && s == 0,
-                rays_left: RAY_BUDGET,
-            };
-            let mut col = Rgb::ZERO;
-            if m.surface.reflection < 1.0 {
-                let lt = if m.surface.unlit { Rgb::ONE } else { light[l] };
-                if st.want_direct {
-                    st.direct = Some(lt);
-                }
-                col = own[l] * lt;
-            }
-            *c = self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st);
-            let (deepest, direct) = (st.deepest, st.direct);
-            out.finish(deepest, direct, counters);
-        }
-    }
-
     fn lighting(&self, s: &SurfaceHit, d: DVec3, st: &mut SampleState<'_>) -> Rgb {
         let mut b = self.settings.ambient;
         let soft = self.features.soft_shadows;
@@ -607,108 +478,6 @@ impl Shader<'_> {
         } else {
             light.position
         }
-    }
-
-    /// The legacy adaptive estimate of one light (section 4.5): 15 samples, then
-    /// `floor(1000 diff^3)` more where they differ by `diff` (soft shadows only), averaged.
-    /// Each sample has the value [`Shader::light_sample`] would give it; they are computed
-    /// [`LANES`] at a time in SIMD lanes ([`light_lanes`]) with the shadow rays tested in
-    /// bundles that share their origin (one per side of the surface), so the shapes compute
-    /// origin terms once.
-    // Not inlined: its bundles (about 1.5 KB) must not sit in the frames of the reflection
-    // recursion (recursion 1000 has to fit a 2 MiB thread stack).
-    #[inline(never)]
-    fn area_light(
-        &self,
-        s: &SurfaceHit,
-        d: DVec3,
-        light: &Light,
-        soft: bool,
-        st: &mut SampleState<'_>,
-    ) -> f64 {
-        // offset_ray_origin depends on the direction only through the sign of w . n.
-        let setup = LightSetup {
-            p: s.p,
-            n: s.n,
-            shading_n: s.shading_n,
-            c: s.n.dot(d),
-            origins: [
-                offset_ray_origin(s.p, s.p_error, s.n, s.n),
-                offset_ray_origin(s.p, s.p_error, s.n, -s.n),
-            ],
-            position: light.position,
-            radius: light.radius,
-            random: soft,
-        };
-        let mut lanes = LightLanes::new(&setup);
-        let n0 = 15;
-        let mut acc = LightSum {
-            sum: 0.0,
-            lo: f64::INFINITY,
-            hi: 0.0,
-        };
-        self.light_samples(&setup, &mut lanes, n0, st, &mut acc);
-        let mut extra = 0u32;
-        if soft && acc.hi > acc.lo {
-            // The original's (int)(1000 * diff^4 / diff).
-            let diff = acc.hi - acc.lo;
-            extra = (1000.0 * diff * diff * diff) as u32;
-        }
-        self.light_samples(&setup, &mut lanes, extra, st, &mut acc);
-        acc.sum / f64::from(n0 + extra)
-    }
-
-    /// `n` more samples of `setup`'s light, added to `acc` one by one in order.
-    #[inline(always)]
-    fn light_samples(
-        &self,
-        setup: &LightSetup,
-        lanes: &mut LightLanes,
-        n: u32,
-        st: &mut SampleState<'_>,
-        acc: &mut LightSum,
-    ) {
-        let LightSum {
-            mut sum,
-            mut lo,
-            mut hi,
-        } = *acc;
-        let mut u = [[0.0; LANES]; 3];
-        let mut left = n as usize;
-        while left > 0 {
-            let m = left.min(LANES);
-            left -= m;
-            if setup.random {
-                let [x, y, z] = &mut u;
-                st.rng.get().next_3d_lanes(m, x, y, z);
-            }
-            light_lanes(setup, m, &u, lanes);
-            st.counters.light_samples += m as u64;
-            st.counters.shadow_rays += lanes.cast as u64;
-            let mut blocked = [[false; LANES]; 2];
-            for ((blocked, bundle), active) in
-                blocked.iter_mut().zip(&lanes.bundles).zip(&lanes.active)
-            {
-                if active.iter().any(|&a| a) {
-                    *blocked = self.geometry.occluded_bundle(bundle, SHADOW_T_MAX, active);
-                }
-            }
-            let mut v = [0.0; LANES];
-            for j in 0..LANES {
-                v[j] = if blocked[0][j] | blocked[1][j] {
-                    0.0
-                } else {
-                    lanes.value[j]
-                };
-            }
-            // In order: the sum is the original's running sum.
-            for &v in &v[..m] {
-                sum += v;
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-        }
-        *acc = LightSum { sum, lo, hi };
     }
 
     /// One light sample with its own shadow ray: the point-light path (the soft-shadow

@@ -1,0 +1,134 @@
+//! The lane path of shading: a pixel's samples together, their primary hits lit by one
+//! shadow-ray packet per point light, the rest sample by sample as [`Shader::shade_hit`].
+
+use raystage_core::float::offset_ray_origin;
+use raystage_core::{DVec3, LANES, Ray, RayPacket, Rgb, SurfaceHit};
+
+use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleOut, SampleState, Shader, lambert, sky};
+use crate::tables::Material;
+use crate::{Counters, SceneHit};
+
+/// Per-lane buffers of [`Shader::shade_lanes`], made once per tile: clearing them for every
+/// pixel filled the store buffer.
+pub(super) struct LaneScratch {
+    pub(super) surf: [SurfaceHit; LANES],
+    pub(super) packet: RayPacket,
+}
+
+impl Shader<'_> {
+    /// Whether every light is lit by one shadow ray to its centre (no soft shadows, not
+    /// forced): lighting then draws no random numbers, so a pixel's primary hits can be lit
+    /// together ([`Shader::shade_lanes`]).
+    pub(super) fn point_lights_only(&self) -> bool {
+        !(self.features.soft_shadows || self.features.forced_light_samples)
+    }
+
+    /// Samples `s0..s0 + rays.len()` of one pixel (at most [`LANES`]), as per-sample
+    /// [`Shader::shade_hit`] would shade them, with the primary hits' shadow rays to each
+    /// point light tested as one packet ([`SceneGeometry::occluded_packet`]). Requires
+    /// [`Shader::point_lights_only`]. Each sample's colour and validity are pushed to `out`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn shade_lanes(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<SceneHit>],
+        pixel: raystage_core::sampler::PixelSampler,
+        s0: u32,
+        want_direct: bool,
+        counters: &mut Counters,
+        scratch: &mut LaneScratch,
+        out: &mut SampleOut,
+    ) {
+        debug_assert!(self.point_lights_only() && rays.len() <= LANES);
+        let n = rays.len();
+        let recursion = self.settings.recursion;
+        // Primary surfaces, their own colours, and which need lighting.
+        let mut mat: [Option<&Material>; LANES] = [None; LANES];
+        let LaneScratch { surf, packet } = scratch;
+        let mut own = [Rgb::ZERO; LANES];
+        let mut lit = [false; LANES];
+        for l in 0..n {
+            if let Some(hit) = &hits[l] {
+                let m = &self.shading.materials[hit.object as usize];
+                self.geometry
+                    .surface_to(&rays[l], hit, m.texture.is_some(), &mut surf[l]);
+                if m.surface.reflection < 1.0 {
+                    own[l] = self.own_colour(m, &surf[l], counters);
+                    lit[l] = !m.surface.unlit;
+                }
+                mat[l] = Some(m);
+            }
+        }
+        // Lighting, light by light: [`Shader::light_sample`]'s values, one packet per light.
+        let mut light = [self.settings.ambient; LANES];
+        if lit.iter().any(|&x| x) {
+            // Lanes that cast nothing keep stale rays: they are inactive.
+            packet.reset(n);
+            for li in self.lights {
+                let mut cast = [false; LANES];
+                let mut dot = [0.0; LANES];
+                let mut to_light = [DVec3::ZERO; LANES];
+                for l in 0..n {
+                    if !lit[l] {
+                        continue;
+                    }
+                    let s = &surf[l];
+                    counters.light_samples += 1;
+                    let target = li.position;
+                    to_light[l] = target - s.p;
+                    dot[l] = s.shading_n.dot(to_light[l]);
+                    let c = s.n.dot(rays[l].dir);
+                    if (dot[l] < 0.0) == (c < 0.0) {
+                        continue; // the light is on the other side from the viewer
+                    }
+                    let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light[l]);
+                    packet.set_ray(l, &Ray::new(origin, target - origin));
+                    cast[l] = true;
+                    counters.shadow_rays += 1;
+                }
+                let blocked = self.geometry.occluded_packet(packet, SHADOW_T_MAX, &cast);
+                for l in 0..n {
+                    if lit[l] {
+                        let v = if cast[l] && !blocked[l] {
+                            lambert(dot[l], to_light[l])
+                        } else {
+                            0.0
+                        };
+                        light[l] += li.color * li.intensity * v;
+                    }
+                }
+            }
+        }
+        // The rest, sample by sample in order.
+        for l in 0..n {
+            let c = out.slot();
+            let Some(m) = mat[l] else {
+                // The sky needs no sample state.
+                *c = sky(&rays[l]);
+                out.finish(0, None, counters);
+                continue;
+            };
+            let s = s0 + l as u32;
+            let mut st = SampleState {
+                rng: LazySampler::Pending(pixel, s),
+                occlusion_calls: 0,
+                counters,
+                deepest: 0,
+                direct: None,
+                want_direct: want_direct && s == 0,
+                rays_left: RAY_BUDGET,
+            };
+            let mut col = Rgb::ZERO;
+            if m.surface.reflection < 1.0 {
+                let lt = if m.surface.unlit { Rgb::ONE } else { light[l] };
+                if st.want_direct {
+                    st.direct = Some(lt);
+                }
+                col = own[l] * lt;
+            }
+            *c = self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st);
+            let (deepest, direct) = (st.deepest, st.direct);
+            out.finish(deepest, direct, counters);
+        }
+    }
+}
