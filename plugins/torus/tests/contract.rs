@@ -275,11 +275,20 @@ proptest! {
         let dist = (big_r + r) * 10f64.powf(dist_exp);
         let o = target + if dir.dot(n) > 0.0 { dir } else { -dir } * dist;
         let d = target - o;
-        let (h, s) = hit(&t, o, d).expect("ray aimed at a visible-side point missed");
-        // Past the target only by the root's conditioning: a position error of a few ulps of
-        // the coordinates, divided by the cosine of incidence.
         let cos = d.normalize().dot(n).abs();
         let ulps = f64::EPSILON * (t.center.abs().max_element() + big_r + r);
+        let Some((h, s)) = hit(&t, o, d) else {
+            // A ray this close to tangent at the target dips into the tube by about
+            // cos^2 r / 2 at most (the sagitta), below the rounding of the coordinates: it
+            // may touch the surface without a computable crossing.
+            prop_assert!(
+                cos * cos * r < 64.0 * ulps,
+                "ray aimed at a visible-side point missed (cos {cos:e})"
+            );
+            return Ok(());
+        };
+        // Past the target only by the root's conditioning: a position error of a few ulps of
+        // the coordinates, divided by the cosine of incidence.
         prop_assert!(
             h.t <= 1.0 || (h.t - 1.0) * d.length() <= 16.0 * ulps / cos,
             "first hit {} beyond the target by {:e} ulps (cos {cos:e})",
