@@ -30,30 +30,21 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         tile.counters.bvh_nodes_visited += cost.bvh_nodes;
         tile.counters.primitive_tests += cost.primitives;
     } else {
-        // Runs of rays from one origin (a pinhole camera's samples) go as bundles; written in
-        // place: collecting results by value copied each 56-byte hit out of a temporary just
-        // written field by field (a store-forwarding stall).
+        // Chunks of rays from one origin (a pinhole camera's samples) go as bundles; results
+        // are written in place: collecting them by value copied each 56-byte hit out of a
+        // temporary just written field by field (a store-forwarding stall).
         let start = tile.hits.len();
         tile.hits.resize(start + tile.rays.len(), None);
-        let rays = &tile.rays[..];
         let hits = &mut tile.hits[start..];
-        let mut k = 0;
-        while k < rays.len() {
-            let origin = rays[k].origin;
-            let mut m = 1;
-            while m < LANES && k + m < rays.len() && rays[k + m].origin == origin {
-                m += 1;
-            }
-            if m == 1 {
-                geometry.closest_to(&rays[k], f64::INFINITY, &mut hits[k]);
-            } else {
-                let mut bundle = RayBundle::new(origin, m);
-                for (l, r) in rays[k..k + m].iter().enumerate() {
-                    bundle.set_dir(l, r.dir);
+        for (rays, hits) in tile.rays.chunks(LANES).zip(hits.chunks_mut(LANES)) {
+            match RayBundle::try_from_rays(rays) {
+                Some(bundle) => geometry.closest_bundle(&bundle, f64::INFINITY, hits),
+                None => {
+                    for (r, h) in rays.iter().zip(hits) {
+                        geometry.closest_to(r, f64::INFINITY, h);
+                    }
                 }
-                geometry.closest_bundle(&bundle, f64::INFINITY, &mut hits[k..k + m]);
             }
-            k += m;
         }
     }
     let pixels = tile.pixel_count();
