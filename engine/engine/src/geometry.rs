@@ -206,20 +206,27 @@ impl SceneGeometry {
     /// [`SceneGeometry::closest`] for each ray of a bundle, written to `out[l]` for
     /// `l < bundle.len()`: exactly the per-ray answers. Without a top level each table tests
     /// the whole bundle ([`ShapeSet::closest_bundle`]: origin terms shared, SIMD lanes, and
-    /// whole-bundle culls such as a sphere outside the rays' cone); with one, ray by ray.
+    /// whole-bundle culls such as a sphere outside the rays' cone); with one, the unbounded
+    /// tables (planes) do, and the BVH goes ray by ray.
     pub fn closest_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut [Option<SceneHit>]) {
         debug_assert!(out.len() >= bundle.len());
-        if self.top.is_some() {
-            for (l, o) in out.iter_mut().enumerate().take(bundle.len()) {
-                self.closest_to(&bundle.ray(l), t_max, o);
-            }
-            return;
-        }
         let skip = skipped_lanes(bundle, &[true; LANES]);
         let active = skip.map(|s| !s);
         let mut best = BundleHits::default();
-        for (si, set) in self.sets.iter().enumerate() {
-            set.closest_bundle(bundle, si as u32, t_max, &active, &mut best);
+        // The whole tables: every table, or with a top level the unbounded ones (planes),
+        // whose merge into the bundle's lanes equals per-ray `offer_set`s (the least
+        // `(t, object)` wins either way).
+        match &self.top {
+            None => {
+                for (si, set) in self.sets.iter().enumerate() {
+                    set.closest_bundle(bundle, si as u32, t_max, &active, &mut best);
+                }
+            }
+            Some(top) => {
+                for &si in &top.unbounded_sets {
+                    self.sets[si as usize].closest_bundle(bundle, si, t_max, &active, &mut best);
+                }
+            }
         }
         for (l, o) in out.iter_mut().enumerate().take(bundle.len()) {
             *o = (best.found[l] && active[l]).then(|| SceneHit {
@@ -228,6 +235,11 @@ impl SceneGeometry {
                 object: best.object[l],
                 hit: best.hit(l),
             });
+            if let Some(top) = &self.top
+                && active[l]
+            {
+                self.closest_top_rest(top, &bundle.ray(l), t_max, o);
+            }
         }
     }
 
@@ -266,6 +278,13 @@ impl SceneGeometry {
         for &s in &top.unbounded_sets {
             self.offer_set(s as usize, ray, t_max, best);
         }
+        self.closest_top_rest(top, ray, t_max, best);
+    }
+
+    /// The part of [`SceneGeometry::closest_top`] after the unbounded tables: the other
+    /// unbounded primitives, then the BVH, starting from `best`.
+    #[inline]
+    fn closest_top_rest(&self, top: &TopLevel, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) {
         for &(s, p) in &top.unbounded_rest {
             let object = self.sets[s as usize].object(p);
             self.offer(s, p, object, ray, t_max, best);

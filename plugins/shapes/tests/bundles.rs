@@ -42,7 +42,7 @@ fn v3() -> impl Strategy<Value = DVec3> {
 proptest! {
     #[test]
     fn closest_and_occluded_bundles_equal_ray_by_ray(
-        spheres in proptest::collection::vec((v3(), 0.05f64..3.0), 0..4),
+        spheres in proptest::collection::vec((v3(), 0.05f64..3.0), 0..8),
         planes in proptest::collection::vec((v3(), v3()), 0..2),
         twin in proptest::bool::ANY,
         origin in v3(),
@@ -51,6 +51,7 @@ proptest! {
         jitter in proptest::collection::vec(v3(), LANES),
         len in 1usize..=LANES,
         t_max in prop_oneof![Just(f64::INFINITY), Just(1.0 - 1e-9), 0.5f64..20.0],
+        top in proptest::bool::ANY,
     ) {
         let mut spheres = spheres;
         // An identical twin of the first sphere: equal t on two objects (the lower id wins).
@@ -61,7 +62,12 @@ proptest! {
             .into_iter()
             .filter(|(_, n)| n.length() > 0.1)
             .collect();
-        let g = geometry(&spheres, &planes);
+        let mut g = geometry(&spheres, &planes);
+        // Through a top-level BVH too (planes stay outside it, tested as whole tables).
+        if top && !spheres.is_empty() {
+            g.build_top_level();
+            prop_assert!(g.has_top_level());
+        }
         let mut b = RayBundle::new(origin, len);
         for (l, j) in jitter.iter().enumerate().take(len) {
             b.set_dir(l, aim + *j * spread);
