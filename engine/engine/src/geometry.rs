@@ -160,6 +160,8 @@ impl SceneGeometry {
     /// and batching shadow rays only costs.
     #[must_use]
     pub fn packets_pay_off(&self) -> bool {
+        // With a top level the BVH part goes ray by ray: measured, the lane path then cost
+        // `pyramid` 1-8% even with its planes in lanes.
         self.top.is_none() && self.sets.iter().all(|s| s.packet_lanes())
     }
 
@@ -407,14 +409,20 @@ impl SceneGeometry {
     /// [`SceneGeometry::occluded`] through the top-level BVH (out of line, as `closest_top`).
     #[inline(never)]
     fn occluded_top(&self, top: &TopLevel, ray: &Ray, t_max: f64) -> bool {
-        if top
-            .unbounded_sets
+        top.unbounded_sets
             .iter()
             .any(|&s| self.sets[s as usize].occluded(ray, t_max))
-            || top
-                .unbounded_rest
-                .iter()
-                .any(|&(s, p)| self.sets[s as usize].occluded_prim(p, ray, t_max))
+            || self.occluded_top_rest(top, ray, t_max)
+    }
+
+    /// The part of [`SceneGeometry::occluded_top`] after the unbounded tables: the other
+    /// unbounded primitives, then the BVH.
+    #[inline]
+    fn occluded_top_rest(&self, top: &TopLevel, ray: &Ray, t_max: f64) -> bool {
+        if top
+            .unbounded_rest
+            .iter()
+            .any(|&(s, p)| self.sets[s as usize].occluded_prim(p, ray, t_max))
         {
             return true;
         }
@@ -428,12 +436,11 @@ impl SceneGeometry {
     /// [`SceneGeometry::occluded`] for the `active` rays of a bundle: lane `i` of the result
     /// is whether ray `i` is occluded, exactly as ray by ray (false for inactive lanes and
     /// lanes past `bundle.len()`). Each table tests the whole bundle at once, so origin terms
-    /// are shared; with a top-level BVH the rays go one by one.
+    /// are shared; with a top-level BVH the unbounded tables do, and the BVH goes ray by ray.
     #[must_use]
     pub fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, active: &LaneMask) -> LaneMask {
         self.occluded_lanes(
             bundle.len(),
-            active,
             |l| bundle.ray(l),
             || skipped_lanes(bundle, active),
             |set, done| set.occluded_bundle(bundle, t_max, done),
@@ -444,12 +451,12 @@ impl SceneGeometry {
     /// [`SceneGeometry::occluded`] for the `active` rays of a packet (each with its own
     /// origin): lane `l` of the result is whether ray `l` is occluded, exactly as ray by ray
     /// (false for inactive lanes and lanes past `packet.len()`). Without a top level each
-    /// table tests the whole packet; with one, ray by ray.
+    /// table tests the whole packet; with one, the unbounded tables do and the BVH goes ray
+    /// by ray.
     #[must_use]
     pub fn occluded_packet(&self, packet: &RayPacket, t_max: f64, active: &LaneMask) -> LaneMask {
         self.occluded_lanes(
             packet.len(),
-            active,
             |l| packet.ray(l),
             || skipped_packet_lanes(packet, active),
             |set, done| set.occluded_packet(packet, t_max, done),
@@ -457,33 +464,39 @@ impl SceneGeometry {
         )
     }
 
-    /// The shared body of the batched shadow queries: ray by ray through a top level, else
-    /// the lanes to skip (invalid rays are never occluded, inactive ones are not asked about)
-    /// start done, each table settles what it occludes, and the skipped lanes are cleared.
+    /// The shared body of the batched shadow queries: the lanes to skip (invalid rays are
+    /// never occluded, inactive ones are not asked about) start done, each table tested
+    /// whole (every table, or the unbounded ones beside a top level) settles what it
+    /// occludes, the BVH takes the remaining lanes ray by ray, and the skipped lanes are
+    /// cleared.
     #[inline(always)]
     fn occluded_lanes(
         &self,
         len: usize,
-        active: &LaneMask,
         ray: impl Fn(usize) -> Ray,
         skipped: impl FnOnce() -> LaneMask,
         test: impl Fn(&dyn ShapeSet, &mut LaneMask),
         t_max: f64,
     ) -> LaneMask {
-        let mut out = [false; LANES];
-        if self.top.is_some() {
-            for (l, o) in out.iter_mut().enumerate().take(len) {
-                *o = active[l] && self.occluded(&ray(l), t_max);
-            }
-            return out;
-        }
         let skip = skipped();
-        out = skip;
-        for set in &self.sets {
+        let mut out = skip;
+        // The whole tables: every table, or with a top level the unbounded ones (planes).
+        let whole: &mut dyn Iterator<Item = &Box<dyn ShapeSet>> = match &self.top {
+            None => &mut self.sets.iter(),
+            Some(top) => &mut top.unbounded_sets.iter().map(|&s| &self.sets[s as usize]),
+        };
+        for set in whole {
             if raystage_core::bundle::all_below(&out, len) {
                 break;
             }
             test(&**set, &mut out);
+        }
+        if let Some(top) = &self.top {
+            for l in 0..len {
+                if !out[l] {
+                    out[l] = self.occluded_top_rest(top, &ray(l), t_max);
+                }
+            }
         }
         for l in 0..LANES {
             out[l] &= !skip[l];
