@@ -90,13 +90,15 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
             SampleMethod::Random => {
                 let pixel = set.pixel(tile.global_pixel(i));
                 let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
-                let mut rays = [Ray::new(basis.eye, basis.eye); LANES];
                 let mut s = 0;
                 while s < frame.spp {
                     let m = ((frame.spp - s) as usize).min(LANES);
                     pixel.camera_2d_lanes(s, m, &mut u, &mut v);
-                    random_rays(basis, x, y, &u, &v, &mut rays);
-                    tile.rays.extend_from_slice(&rays[..m]);
+                    // Written straight into the tile's buffer (a copy from a local array
+                    // cost a tenth of the stage).
+                    let at = tile.rays.len();
+                    tile.rays.resize(at + m, Ray::new(basis.eye, basis.eye));
+                    random_rays(basis, x, y, &u, &v, &mut tile.rays[at..]);
                     s += m as u32;
                 }
             }
@@ -113,11 +115,12 @@ raystage_core::simd_dispatch!(
         y: f64,
         u: &[f64; LANES],
         v: &[f64; LANES],
-        out: &mut [Ray; LANES],
+        out: &mut [Ray],
     ) => random_rays_lanes
 );
 
-/// The rays through `(x + u[l], y + v[l])`, lane by lane ([`CameraBasis::ray`]).
+/// The rays through `(x + u[l], y + v[l])` into `out` (at most `LANES`), lane by lane
+/// ([`CameraBasis::ray`]).
 #[inline(always)]
 fn random_rays_lanes(
     basis: &CameraBasis,
@@ -125,9 +128,9 @@ fn random_rays_lanes(
     y: f64,
     u: &[f64; LANES],
     v: &[f64; LANES],
-    out: &mut [Ray; LANES],
+    out: &mut [Ray],
 ) {
-    for (l, ray) in out.iter_mut().enumerate() {
+    for (l, ray) in out.iter_mut().take(LANES).enumerate() {
         *ray = basis.ray(x + u[l], y + v[l]);
     }
 }
