@@ -301,6 +301,13 @@ impl RayPacket {
     }
 }
 
+/// Whether any flag of `mask` is set (one integer test).
+#[inline]
+#[must_use]
+pub fn any_set(mask: &LaneMask) -> bool {
+    u128::from_le_bytes(mask.map(u8::from)) != 0
+}
+
 /// Whether the first `len` flags of `mask` are all set.
 #[inline]
 #[must_use]

@@ -492,7 +492,10 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         let mut hits = LaneHits::default();
         for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
             shape.intersect_bundle(bundle, t_max, &mut hits);
-            best.merge(&hits, active, t_max, set, i as u32, object);
+            // A culled or missed bundle (the common case) has nothing to merge.
+            if crate::bundle::any_set(&hits.hit) {
+                best.merge(&hits, active, t_max, set, i as u32, object);
+            }
         }
     }
 }

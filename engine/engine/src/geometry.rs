@@ -205,13 +205,12 @@ impl SceneGeometry {
         }
     }
 
-    /// [`SceneGeometry::closest`] for each ray of a bundle, written to `out[l]` for
-    /// `l < bundle.len()`: exactly the per-ray answers. Without a top level each table tests
+    /// [`SceneGeometry::closest`] for each ray of a bundle, pushed to `out` in lane order:
+    /// exactly the per-ray answers. Without a top level each table tests
     /// the whole bundle ([`ShapeSet::closest_bundle`]: origin terms shared, SIMD lanes, and
     /// whole-bundle culls such as a sphere outside the rays' cone); with one, the unbounded
     /// tables (planes) do, and the BVH goes ray by ray.
-    pub fn closest_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut [Option<SceneHit>]) {
-        debug_assert!(out.len() >= bundle.len());
+    pub fn closest_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut Vec<Option<SceneHit>>) {
         let skip = skipped_lanes(bundle, &[true; LANES]);
         let active = skip.map(|s| !s);
         let mut best = BundleHits::default();
@@ -230,17 +229,21 @@ impl SceneGeometry {
                 }
             }
         }
-        for (l, o) in out.iter_mut().enumerate().take(bundle.len()) {
-            *o = (best.found[l] && active[l]).then(|| SceneHit {
+        // Pushed, each written once (filling slots first wrote every 56-byte record twice).
+        out.extend((0..bundle.len()).map(|l| {
+            (best.found[l] && active[l]).then(|| SceneHit {
                 set: best.set[l],
                 prim: best.prim[l],
                 object: best.object[l],
                 hit: best.hit(l),
-            });
-            if let Some(top) = &self.top
-                && active[l]
-            {
-                self.closest_top_rest(top, &bundle.ray(l), t_max, o);
+            })
+        }));
+        if let Some(top) = &self.top {
+            let first = out.len() - bundle.len();
+            for (l, o) in out[first..].iter_mut().enumerate() {
+                if active[l] {
+                    self.closest_top_rest(top, &bundle.ray(l), t_max, o);
+                }
             }
         }
     }

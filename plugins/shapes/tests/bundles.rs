@@ -72,8 +72,10 @@ proptest! {
         for (l, j) in jitter.iter().enumerate().take(len) {
             b.set_dir(l, aim + *j * spread);
         }
-        let mut got = vec![None; len];
+        let mut got = vec![None; 2]; // results are appended
         g.closest_bundle(&b, t_max, &mut got);
+        prop_assert_eq!(got.len(), 2 + len);
+        let got = &got[2..];
         let active = [true; LANES];
         let blocked = g.occluded_bundle(&b, t_max, &active);
         for l in 0..len {

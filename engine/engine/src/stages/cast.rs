@@ -30,18 +30,17 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         tile.counters.bvh_nodes_visited += cost.bvh_nodes;
         tile.counters.primitive_tests += cost.primitives;
     } else {
-        // Chunks of rays from one origin (a pinhole camera's samples) go as bundles; results
-        // are written in place: collecting them by value copied each 56-byte hit out of a
-        // temporary just written field by field (a store-forwarding stall).
-        let start = tile.hits.len();
-        tile.hits.resize(start + tile.rays.len(), None);
-        let hits = &mut tile.hits[start..];
-        for (rays, hits) in tile.rays.chunks(LANES).zip(hits.chunks_mut(LANES)) {
+        // Chunks of rays from one origin (a pinhole camera's samples) go as bundles. Single
+        // rays' hits are written in place: collecting them by value copied each 56-byte hit
+        // out of a temporary just written field by field (a store-forwarding stall).
+        for rays in tile.rays.chunks(LANES) {
             match RayBundle::try_from_rays(rays) {
-                Some(bundle) => geometry.closest_bundle(&bundle, f64::INFINITY, hits),
+                Some(bundle) => geometry.closest_bundle(&bundle, f64::INFINITY, &mut tile.hits),
                 None => {
-                    for (r, h) in rays.iter().zip(hits) {
-                        geometry.closest_to(r, f64::INFINITY, h);
+                    for r in rays {
+                        tile.hits.push(None);
+                        let slot = tile.hits.last_mut().expect("just pushed");
+                        geometry.closest_to(r, f64::INFINITY, slot);
                     }
                 }
             }

@@ -19,7 +19,7 @@ mod light_lanes;
 mod pixel_lanes;
 
 use pixel_lanes::LaneScratch;
-use raystage_core::{LANES, RayPacket};
+use raystage_core::LANES;
 
 use super::lights::Lights;
 use super::link::Shading;
@@ -176,12 +176,7 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let set = super::camera::sample_set(frame);
     let lanes =
         shader.point_lights_only() && geometry.packets_pay_off() && !frame.modes.per_sample_shading;
-    let mut scratch = lanes.then(|| {
-        Box::new(LaneScratch {
-            surf: [SurfaceHit::default(); LANES],
-            packet: RayPacket::new(0),
-        })
-    });
+    let mut scratch = lanes.then(|| Box::new(LaneScratch::new()));
     for i in 0..tile.pixel_count() {
         let pixel_sampler = set.pixel(tile.global_pixel(i));
         let samples_before = counters.light_samples;

@@ -12,7 +12,25 @@ use crate::{Counters, SceneHit};
 /// pixel filled the store buffer.
 pub(super) struct LaneScratch {
     pub(super) surf: [SurfaceHit; LANES],
+    /// Own colour and lighting of the lanes that have them (read only there).
+    pub(super) own: [Rgb; LANES],
+    pub(super) light: [Rgb; LANES],
     pub(super) packet: RayPacket,
+    pub(super) dot: [f64; LANES],
+    pub(super) to_light: [DVec3; LANES],
+}
+
+impl LaneScratch {
+    pub(super) fn new() -> Self {
+        Self {
+            surf: [SurfaceHit::default(); LANES],
+            own: [Rgb::ZERO; LANES],
+            light: [Rgb::ZERO; LANES],
+            packet: RayPacket::new(0),
+            dot: [0.0; LANES],
+            to_light: [DVec3::ZERO; LANES],
+        }
+    }
 }
 
 impl Shader<'_> {
@@ -44,8 +62,14 @@ impl Shader<'_> {
         let recursion = self.settings.recursion;
         // Primary surfaces, their own colours, and which need lighting.
         let mut mat: [Option<&Material>; LANES] = [None; LANES];
-        let LaneScratch { surf, packet } = scratch;
-        let mut own = [Rgb::ZERO; LANES];
+        let LaneScratch {
+            surf,
+            own,
+            light,
+            packet,
+            dot,
+            to_light,
+        } = scratch;
         let mut lit = [false; LANES];
         for l in 0..n {
             if let Some(hit) = &hits[l] {
@@ -60,14 +84,16 @@ impl Shader<'_> {
             }
         }
         // Lighting, light by light: [`Shader::light_sample`]'s values, one packet per light.
-        let mut light = [self.settings.ambient; LANES];
         if lit.iter().any(|&x| x) {
+            for l in 0..n {
+                if lit[l] {
+                    light[l] = self.settings.ambient;
+                }
+            }
             // Lanes that cast nothing keep stale rays: they are inactive.
             packet.reset(n);
             for li in self.lights {
                 let mut cast = [false; LANES];
-                let mut dot = [0.0; LANES];
-                let mut to_light = [DVec3::ZERO; LANES];
                 for l in 0..n {
                     if !lit[l] {
                         continue;
