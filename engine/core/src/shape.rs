@@ -42,22 +42,24 @@ pub trait Shape: Send + Sync + 'static {
     /// exactly the answers of `occluded` ray by ray. Override when the shared origin saves
     /// work (spheres and planes compute their origin terms once and test the lanes in SIMD).
     fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
-        for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
-            if !*done {
-                *done = self.occluded(&bundle.ray(i), t_max);
-            }
-        }
+        occluded_each(
+            bundle.len(),
+            |l| bundle.ray(l),
+            done,
+            |r| self.occluded(r, t_max),
+        );
     }
 
     /// [`Shape::occluded`] for the rays of a packet (own origins): sets `done[l]` for every
     /// ray `l < packet.len()` not yet `done` that is occluded, exactly as `occluded` ray by
     /// ray. Override to test the lanes in SIMD.
     fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
-        for (l, done) in done.iter_mut().enumerate().take(packet.len()) {
-            if !*done {
-                *done = self.occluded(&packet.ray(l), t_max);
-            }
-        }
+        occluded_each(
+            packet.len(),
+            |l| packet.ray(l),
+            done,
+            |r| self.occluded(r, t_max),
+        );
     }
 
     /// [`Shape::intersect`] for each ray `l < bundle.len()` of a bundle: `out.hit[l]` and, for
@@ -176,20 +178,22 @@ pub trait ShapeSet: Send + Sync {
 
     /// [`Shape::occluded_bundle`] over every primitive.
     fn occluded_bundle(&self, bundle: &RayBundle, t_max: f64, done: &mut LaneMask) {
-        for (i, done) in done.iter_mut().enumerate().take(bundle.len()) {
-            if !*done {
-                *done = self.occluded(&bundle.ray(i), t_max);
-            }
-        }
+        occluded_each(
+            bundle.len(),
+            |l| bundle.ray(l),
+            done,
+            |r| self.occluded(r, t_max),
+        );
     }
 
     /// [`Shape::occluded_packet`] over every primitive.
     fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
-        for (l, done) in done.iter_mut().enumerate().take(packet.len()) {
-            if !*done {
-                *done = self.occluded(&packet.ray(l), t_max);
-            }
-        }
+        occluded_each(
+            packet.len(),
+            |l| packet.ray(l),
+            done,
+            |r| self.occluded(r, t_max),
+        );
     }
 
     /// Whether [`ShapeSet::occluded_packet`] tests the lanes together ([`Shape::PACKET_LANES`]).
@@ -325,6 +329,22 @@ impl BundleHits {
             self.prim[l] = if take { prim } else { self.prim[l] };
             self.param[l] = if take { hits.param[l] } else { self.param[l] };
             self.sub[l] = if take { hits.sub[l] } else { self.sub[l] };
+        }
+    }
+}
+
+/// The per-ray default of the batched shadow queries: lane `l < len` not yet `done` gets
+/// `occluded(ray(l))`.
+#[inline]
+fn occluded_each(
+    len: usize,
+    ray: impl Fn(usize) -> Ray,
+    done: &mut LaneMask,
+    occluded: impl Fn(&Ray) -> bool,
+) {
+    for (l, done) in done.iter_mut().enumerate().take(len) {
+        if !*done {
+            *done = occluded(&ray(l));
         }
     }
 }

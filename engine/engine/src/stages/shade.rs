@@ -467,9 +467,8 @@ impl Shader<'_> {
     #[inline]
     fn light_target(light: &Light, random: bool, st: &mut SampleState<'_>) -> DVec3 {
         if random {
-            let r = light.radius;
             let u = DVec3::from_array(st.rng.get().next_3d());
-            light.position + (u * 2.0 - 1.0) * r
+            light_point(light.position, light.radius, u)
         } else {
             light.position
         }
@@ -487,21 +486,12 @@ impl Shader<'_> {
     ) -> f64 {
         st.counters.light_samples += 1;
         let target = Self::light_target(light, random, st);
-        let to_light = target - s.p;
-        // Lambert on the shading normal (equal to `n` for every flat legacy shape). The sign
-        // test needs only the dot product; the length is taken after the shadow ray, so the
-        // square root and division overlap with it instead of delaying the branch.
-        let dot = s.shading_n.dot(to_light);
-        let c = s.n.dot(d);
-        if (dot < 0.0) == (c < 0.0) {
+        let (to_light, dot, ray) = shadow_ray(s, d, target);
+        let Some(ray) = ray else {
             return 0.0; // the light is on the other side from the viewer
-        }
-        let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light);
+        };
         st.counters.shadow_rays += 1;
-        if self
-            .geometry
-            .occluded(&Ray::new(origin, target - origin), SHADOW_T_MAX)
-        {
+        if self.geometry.occluded(&ray, SHADOW_T_MAX) {
             return 0.0;
         }
         lambert(dot, to_light)
@@ -544,6 +534,28 @@ impl Shader<'_> {
         }
         (sum / f64::from(o.samples)).min(th) / th
     }
+}
+
+/// The point of a light's cube for `u` in [0, 1)^3: `position + (2u - 1) radius`.
+#[inline(always)]
+fn light_point(position: DVec3, radius: f64, u: DVec3) -> DVec3 {
+    position + (u * 2.0 - 1.0) * radius
+}
+
+/// The shadow ray from hit `s` (seen along `d`) to the light point `target`, with
+/// `to_light = target - p` and `dot = shading_n . to_light`; no ray when the light is on the
+/// other side from the viewer. Lambert is on the shading normal (equal to `n` for every flat
+/// legacy shape); the sign test needs only the dot product, and the length is taken after
+/// the shadow ray, so its square root and division overlap with it.
+#[inline(always)]
+fn shadow_ray(s: &SurfaceHit, d: DVec3, target: DVec3) -> (DVec3, f64, Option<Ray>) {
+    let to_light = target - s.p;
+    let dot = s.shading_n.dot(to_light);
+    if (dot < 0.0) == (s.n.dot(d) < 0.0) {
+        return (to_light, dot, None);
+    }
+    let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light);
+    (to_light, dot, Some(Ray::new(origin, target - origin)))
 }
 
 /// The Lambert factor `|n . l| / |l|` of an unoccluded light sample, from `dot = n . l`;

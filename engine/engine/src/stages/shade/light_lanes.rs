@@ -78,8 +78,7 @@ fn lanes(s: &LightSetup, m: usize, u: &[[f64; LANES]; 3], out: &mut LightLanes) 
     let mut cast = 0;
     for j in 0..LANES {
         let target = if s.random {
-            let u = DVec3::new(u[0][j], u[1][j], u[2][j]);
-            s.position + (u * 2.0 - 1.0) * s.radius
+            super::light_point(s.position, s.radius, DVec3::new(u[0][j], u[1][j], u[2][j]))
         } else {
             s.position
         };

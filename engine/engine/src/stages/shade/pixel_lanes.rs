@@ -1,10 +1,11 @@
 //! The lane path of shading: a pixel's samples together, their primary hits lit by one
 //! shadow-ray packet per point light, the rest sample by sample as [`Shader::shade_hit`].
 
-use raystage_core::float::offset_ray_origin;
 use raystage_core::{DVec3, LANES, Ray, RayPacket, Rgb, SurfaceHit};
 
-use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleOut, SampleState, Shader, lambert, sky};
+use super::{
+    LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleOut, SampleState, Shader, lambert, shadow_ray, sky,
+};
 use crate::tables::Material;
 use crate::{Counters, SceneHit};
 
@@ -98,19 +99,14 @@ impl Shader<'_> {
                     if !lit[l] {
                         continue;
                     }
-                    let s = &surf[l];
                     counters.light_samples += 1;
-                    let target = li.position;
-                    to_light[l] = target - s.p;
-                    dot[l] = s.shading_n.dot(to_light[l]);
-                    let c = s.n.dot(rays[l].dir);
-                    if (dot[l] < 0.0) == (c < 0.0) {
-                        continue; // the light is on the other side from the viewer
+                    let ray;
+                    (to_light[l], dot[l], ray) = shadow_ray(&surf[l], rays[l].dir, li.position);
+                    if let Some(ray) = ray {
+                        packet.set_ray(l, &ray);
+                        cast[l] = true;
+                        counters.shadow_rays += 1;
                     }
-                    let origin = offset_ray_origin(s.p, s.p_error, s.n, to_light[l]);
-                    packet.set_ray(l, &Ray::new(origin, target - origin));
-                    cast[l] = true;
-                    counters.shadow_rays += 1;
                 }
                 let blocked = self.geometry.occluded_packet(packet, SHADOW_T_MAX, &cast);
                 for l in 0..n {
