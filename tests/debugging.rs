@@ -1,7 +1,7 @@
 //! Running the pipeline stage by stage, seeing inside stages, and leaving out what a scene
 //! does not need.
 
-use raystage_engine::{Counters, Film, Modes};
+use raystage_engine::{Counters, Film, FrameCapture, Modes};
 
 use crate::common::*;
 
@@ -397,6 +397,47 @@ fn lane_shading_equals_per_sample_shading() {
         assert!(
             lanes == reference,
             "{name}: the lane path changed the image"
+        );
+    }
+}
+
+/// Bundles of camera rays that span pixels (9 and 3 samples per pixel: not multiples of the
+/// 16 lanes) give each pixel its own samples: the image and every capture buffer (per-pixel
+/// light samples, deepest bounce, primary lighting) equal the per-sample path's.
+#[test]
+fn bundles_spanning_pixels_keep_each_pixel_its_samples() {
+    for (name, samples) in [
+        ("legacy/scene3.ron", 9),
+        ("spheres.ron", 3),
+        ("soft-shadows.ron", 9),
+    ] {
+        let render = |per_sample_shading: bool| {
+            let mut e = engine_with(&scene(name));
+            e.settings_mut().output = None;
+            let s = e.settings_mut();
+            s.width = (s.width / 8).max(8);
+            s.height = (s.height / 8).max(6);
+            s.sample_method = raystage_core::SampleMethod::Random;
+            s.samples = Some(samples);
+            e.set_modes(Modes {
+                per_sample_shading,
+                capture: true,
+                ..Modes::default()
+            });
+            e.run().unwrap();
+            let film = e.resources().get::<Film>().unwrap().clone();
+            let capture = e.resources().get::<FrameCapture>().unwrap().clone();
+            (film, capture)
+        };
+        let ((film, capture), (ref_film, ref_capture)) = (render(false), render(true));
+        assert!(film == ref_film, "{name}: the lane path changed the image");
+        assert_eq!(capture, ref_capture, "{name}: capture buffers differ");
+        let b = &capture.buffers;
+        let pixels = (capture.width * capture.height) as usize;
+        assert_eq!(b.light_samples.len(), pixels, "{name}");
+        assert!(
+            b.light_samples.iter().any(|&n| n > 0),
+            "{name}: no light samples"
         );
     }
 }

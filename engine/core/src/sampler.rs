@@ -224,6 +224,62 @@ impl PixelSampler {
     }
 }
 
+impl PixelSampler {
+    /// [`PixelSampler::camera_2d_lanes`] with each lane `l < m` its own pixel and local
+    /// sample: `pixels[l].sampler(local[l]).next_2d()` into `u[l]`, `v[l]` (the samples of
+    /// several pixels in one bundle). All pixels must come from one [`SampleSet`].
+    pub fn camera_2d_each(
+        pixels: &[PixelSampler; LANES],
+        local: &[u32; LANES],
+        m: usize,
+        u: &mut [f64; LANES],
+        v: &mut [f64; LANES],
+    ) {
+        debug_assert!(m <= LANES);
+        let set = pixels[0].set;
+        debug_assert!(pixels[..m].iter().all(|p| p.set == set), "one sample set");
+        if set.kind == SamplerKind::Independent {
+            let mut keys = [0; LANES];
+            let mut index = [0; LANES];
+            for l in 0..LANES {
+                keys[l] = pixels[l].key;
+                index[l] = set.first.wrapping_add(local[l]);
+            }
+            independent_camera_each(&keys, &index, u, v);
+            return;
+        }
+        for l in 0..m.min(LANES) {
+            [u[l], v[l]] = pixels[l].sampler(local[l]).next_2d();
+        }
+    }
+}
+
+crate::simd_dispatch!(
+    /// [`independent_camera_each_lanes`] compiled for the widest SIMD the CPU has.
+    fn independent_camera_each(
+        keys: &[u64; LANES],
+        index: &[u32; LANES],
+        u: &mut [f64; LANES],
+        v: &mut [f64; LANES],
+    ) => independent_camera_each_lanes
+);
+
+/// Dimensions 0 and 1 of the stream of sample index `index[l]` of the pixel with key
+/// `keys[l]`, lane by lane.
+#[inline(always)]
+fn independent_camera_each_lanes(
+    keys: &[u64; LANES],
+    index: &[u32; LANES],
+    u: &mut [f64; LANES],
+    v: &mut [f64; LANES],
+) {
+    for l in 0..LANES {
+        let stream = SampleStream::from_pixel_key(keys[l], index[l]);
+        u[l] = stream.value_at(0);
+        v[l] = stream.value_at(1);
+    }
+}
+
 crate::simd_dispatch!(
     /// [`independent_camera_lanes`] compiled for the widest SIMD the CPU has.
     fn independent_camera(key: u64, index: u32, u: &mut [f64; LANES], v: &mut [f64; LANES])
@@ -521,6 +577,32 @@ mod tests {
                         let want = pixel.sampler(first + l as u32).next_2d();
                         assert_eq!([u[l], v[l]], want, "{kind:?} sample {}", first + l as u32);
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn camera_lanes_of_several_pixels_equal_sets_drawn_one_by_one() {
+        for kind in SamplerKind::ALL {
+            let set = set(kind, 16);
+            // Three pixels' samples in one bundle: 5 of one, 8 of the next, 3 of a third.
+            let mut pixels = [set.pixel(0); LANES];
+            let mut local = [0; LANES];
+            for l in 0..LANES {
+                let (p, s) = match l {
+                    0..5 => (70, 11 + l as u32),
+                    5..13 => (71, l as u32 - 5),
+                    _ => (90, l as u32 - 13),
+                };
+                (pixels[l], local[l]) = (set.pixel(p), s);
+            }
+            for m in [1, 7, LANES] {
+                let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
+                PixelSampler::camera_2d_each(&pixels, &local, m, &mut u, &mut v);
+                for l in 0..m {
+                    let want = pixels[l].sampler(local[l]).next_2d();
+                    assert_eq!([u[l], v[l]], want, "{kind:?} lane {l} of {m}");
                 }
             }
         }

@@ -145,6 +145,24 @@ pub trait ShapeSet: Send + Sync {
             self.surface_geometry(prim, ray, hit)
         };
     }
+    /// [`ShapeSet::surface_to`] for every lane `l` of a bundle query's result with
+    /// `lanes[l]` (a hit on this table), into `out[l]`, with texture coordinates where
+    /// `uv[l]`. The default goes lane by lane; [`ShapeTable`] calls its shape directly.
+    fn surface_bundle(
+        &self,
+        bundle: &RayBundle,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        uv: &LaneMask,
+        out: &mut [SurfaceHit; LANES],
+    ) {
+        for l in 0..LANES {
+            if lanes[l] {
+                let ray = bundle.ray(l);
+                self.surface_to(hits.prim[l], &ray, &hits.hit(l), uv[l], &mut out[l]);
+            }
+        }
+    }
     /// Bounds of `prim` (`None`: unbounded).
     fn bounds(&self, prim: u32) -> Option<Aabb>;
     /// The scene object (material slot) of `prim`.
@@ -205,7 +223,8 @@ pub trait ShapeSet: Send + Sync {
     /// table `set`): afterwards each lane holds what per-ray queries of every table so far
     /// would hold, the least `(t, object)` with `t < t_max`, the first one offered on a tie.
     /// The default asks [`ShapeSet::closest`] ray by ray; [`ShapeTable`] tests each primitive
-    /// on the whole bundle ([`Shape::intersect_bundle`]).
+    /// on the whole bundle ([`Shape::intersect_bundle`]) into `scratch` (the caller's, made
+    /// once: making one per call cost a memset per table and bundle).
     fn closest_bundle(
         &self,
         bundle: &RayBundle,
@@ -213,7 +232,9 @@ pub trait ShapeSet: Send + Sync {
         t_max: f64,
         active: &LaneMask,
         best: &mut BundleHits,
+        scratch: &mut LaneHits,
     ) {
+        let _ = scratch;
         for l in 0..bundle.len() {
             if !active[l] {
                 continue;
@@ -437,6 +458,28 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
             shape.surface_geometry(ray, hit)
         };
     }
+    fn surface_bundle(
+        &self,
+        bundle: &RayBundle,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        uv: &LaneMask,
+        out: &mut [SurfaceHit; LANES],
+    ) {
+        // The ray and hit are built in registers: through the `dyn` call of `surface_to`
+        // they went through memory, written in pieces and read whole (a stall per lane).
+        for l in 0..LANES {
+            if lanes[l] {
+                let shape = &self.shapes[hits.prim[l] as usize];
+                let (ray, hit) = (bundle.ray(l), hits.hit(l));
+                out[l] = if uv[l] {
+                    shape.surface(&ray, &hit)
+                } else {
+                    shape.surface_geometry(&ray, &hit)
+                };
+            }
+        }
+    }
     fn bounds(&self, prim: u32) -> Option<Aabb> {
         self.shapes[prim as usize].bounds()
     }
@@ -508,13 +551,14 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         t_max: f64,
         active: &LaneMask,
         best: &mut BundleHits,
+        scratch: &mut LaneHits,
     ) {
-        let mut hits = LaneHits::default();
+        let hits = scratch;
         for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
-            shape.intersect_bundle(bundle, t_max, &mut hits);
+            shape.intersect_bundle(bundle, t_max, hits);
             // A culled or missed bundle (the common case) has nothing to merge.
             if crate::bundle::any_set(&hits.hit) {
-                best.merge(&hits, active, t_max, set, i as u32, object);
+                best.merge(hits, active, t_max, set, i as u32, object);
             }
         }
     }

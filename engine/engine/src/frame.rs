@@ -1,6 +1,6 @@
 //! Per-frame context and per-tile buffers for tile stages.
 
-use raystage_core::{Ray, RenderSettings, Rgb};
+use raystage_core::{BundleHits, LANES, Ray, RayBundle, RenderSettings, Rgb};
 
 use crate::{Counters, Resources, SceneHit};
 
@@ -86,8 +86,57 @@ pub struct FrameCapture {
     pub buffers: CaptureBuffers,
 }
 
+/// A per-tile buffer of large records kept from tile to tile: [`Kept::set_len`] exposes old
+/// records (a previous tile's) for its writer to overwrite, where a `Vec` cleared and refilled
+/// made each one anew (a memset of its 16 lanes per bundle).
+#[derive(Clone, Debug)]
+pub struct Kept<T> {
+    items: Vec<T>,
+    len: usize,
+}
+
+impl<T> Default for Kept<T> {
+    fn default() -> Self {
+        Self {
+            items: Vec::new(),
+            len: 0,
+        }
+    }
+}
+
+impl<T> Kept<T> {
+    /// No records.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// `n` records: old ones where there are some (their contents are whatever was last
+    /// written: the caller overwrites them), new ones from `make` beyond.
+    pub fn set_len(&mut self, n: usize, make: impl FnMut() -> T) {
+        if self.items.len() < n {
+            self.items.resize_with(n, make);
+        }
+        self.len = n;
+    }
+}
+
+impl<T> std::ops::Deref for Kept<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.items[..self.len]
+    }
+}
+
+impl<T> std::ops::DerefMut for Kept<T> {
+    fn deref_mut(&mut self) -> &mut [T] {
+        &mut self.items[..self.len]
+    }
+}
+
 /// A rectangle of the image and its buffers. Sample `s` of the tile's pixel `i` (row-major
-/// inside the tile) lives at index `i * spp + s`.
+/// inside the tile) has index `k = i * spp + s` in the per-sample buffers, and lives in lane
+/// `k % LANES` of bundle `k / LANES` in the per-bundle ones (consecutive samples, across
+/// pixels when `spp` is not a multiple of `LANES`: shapes test them in SIMD lanes).
 pub struct Tile {
     /// Left column.
     pub x0: u32,
@@ -101,10 +150,11 @@ pub struct Tile {
     pub image_width: u32,
     /// Samples per pixel.
     pub spp: u32,
-    /// Camera rays, one per sample (Generate).
-    pub rays: Vec<Ray>,
-    /// Closest hit of each camera ray (Cast).
-    pub hits: Vec<Option<SceneHit>>,
+    /// Camera rays in bundles (Generate): all of a bundle's rays start at the eye.
+    pub rays: Kept<RayBundle>,
+    /// Closest hits of each bundle's rays (Cast), parallel to `rays`; lanes at or past the
+    /// bundle's length have none.
+    pub hits: Kept<BundleHits>,
     /// Colour of each sample (Shade); non-finite samples are marked in `valid`.
     pub samples: Vec<Rgb>,
     /// Whether each sample's colour is finite.
@@ -128,8 +178,8 @@ impl Tile {
             height: 0,
             image_width,
             spp,
-            rays: Vec::new(),
-            hits: Vec::new(),
+            rays: Kept::default(),
+            hits: Kept::default(),
             samples: Vec::new(),
             valid: Vec::new(),
             pixels: Vec::new(),
@@ -166,6 +216,36 @@ impl Tile {
     pub fn pixel_xy(&self, i: usize) -> (u32, u32) {
         let w = self.width as usize;
         (self.x0 + (i % w) as u32, self.y0 + (i / w) as u32)
+    }
+
+    /// Samples in the tile: `pixel_count() * spp`.
+    #[inline]
+    #[must_use]
+    pub fn sample_count(&self) -> usize {
+        self.pixel_count() * self.spp as usize
+    }
+
+    /// Bundle and lane of sample index `k` (`i * spp + s`).
+    #[inline]
+    #[must_use]
+    pub fn bundle_lane(k: usize) -> (usize, usize) {
+        (k / LANES, k % LANES)
+    }
+
+    /// Camera ray of sample index `k`.
+    #[inline]
+    #[must_use]
+    pub fn ray(&self, k: usize) -> Ray {
+        let (b, l) = Self::bundle_lane(k);
+        self.rays[b].ray(l)
+    }
+
+    /// Closest hit of sample index `k`'s camera ray.
+    #[inline]
+    #[must_use]
+    pub fn hit(&self, k: usize) -> Option<SceneHit> {
+        let (b, l) = Self::bundle_lane(k);
+        SceneHit::from_lane(&self.hits[b], l)
     }
 
     /// Row-major index in the whole image of the tile's pixel `i` (keys random streams).

@@ -2,8 +2,8 @@
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
-    BundleHits, DVec3, LANES, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet, SurfaceHit,
-    TraversalCost,
+    BundleHits, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet,
+    SurfaceHit, TraversalCost,
 };
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
@@ -17,6 +17,34 @@ pub struct SceneHit {
     pub object: u32,
     /// The shape's hit.
     pub hit: ShapeHit,
+}
+
+impl SceneHit {
+    /// Lane `l`'s hit of a bundle query, if it has one.
+    #[inline]
+    #[must_use]
+    pub fn from_lane(hits: &BundleHits, l: usize) -> Option<Self> {
+        hits.found[l].then(|| Self {
+            set: hits.set[l],
+            prim: hits.prim[l],
+            object: hits.object[l],
+            hit: hits.hit(l),
+        })
+    }
+
+    /// Writes the hit (or its absence) into lane `l` of `hits`.
+    #[inline]
+    pub fn to_lane(hit: &Option<Self>, hits: &mut BundleHits, l: usize) {
+        hits.found[l] = hit.is_some();
+        if let Some(h) = hit {
+            hits.t[l] = h.hit.t;
+            hits.object[l] = h.object;
+            hits.set[l] = h.set;
+            hits.prim[l] = h.prim;
+            hits.param[l] = h.hit.param;
+            hits.sub[l] = h.hit.sub;
+        }
+    }
 }
 
 /// The scene's geometry for ray queries; built by the link stage from the shape tables.
@@ -205,44 +233,46 @@ impl SceneGeometry {
         }
     }
 
-    /// [`SceneGeometry::closest`] for each ray of a bundle, pushed to `out` in lane order:
-    /// exactly the per-ray answers. Without a top level each table tests
-    /// the whole bundle ([`ShapeSet::closest_bundle`]: origin terms shared, SIMD lanes, and
-    /// whole-bundle culls such as a sphere outside the rays' cone); with one, the unbounded
-    /// tables (planes) do, and the BVH goes ray by ray.
-    pub fn closest_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut Vec<Option<SceneHit>>) {
-        let skip = skipped_lanes(bundle, &[true; LANES]);
+    /// [`SceneGeometry::closest`] for each ray of a bundle, written to `out` lane by lane
+    /// (lanes at or past `bundle.len()` and invalid rays get none): exactly the per-ray
+    /// answers. Without a top level each table tests the whole bundle
+    /// ([`ShapeSet::closest_bundle`]: origin terms shared, SIMD lanes, and whole-bundle culls
+    /// such as a sphere outside the rays' cone); with one, the unbounded tables (planes) do,
+    /// and the BVH goes ray by ray. `scratch` holds each primitive's lane hits (the caller
+    /// makes it once for many queries).
+    pub fn closest_bundle(
+        &self,
+        bundle: &RayBundle,
+        t_max: f64,
+        out: &mut BundleHits,
+        scratch: &mut LaneHits,
+    ) {
+        let mut active = [false; LANES];
+        for (l, a) in active.iter_mut().enumerate() {
+            *a = l < bundle.len();
+        }
+        let skip = skipped_lanes(bundle, &active);
         let active = skip.map(|s| !s);
-        let mut best = BundleHits::default();
+        out.found = [false; LANES];
         // The whole tables: every table, or with a top level the unbounded ones (planes),
         // whose merge into the bundle's lanes equals per-ray `offer_set`s (the least
         // `(t, object)` wins either way).
         match &self.top {
             None => {
                 for (si, set) in self.sets.iter().enumerate() {
-                    set.closest_bundle(bundle, si as u32, t_max, &active, &mut best);
+                    set.closest_bundle(bundle, si as u32, t_max, &active, out, scratch);
                 }
             }
             Some(top) => {
                 for &si in &top.unbounded_sets {
-                    self.sets[si as usize].closest_bundle(bundle, si, t_max, &active, &mut best);
+                    self.sets[si as usize].closest_bundle(bundle, si, t_max, &active, out, scratch);
                 }
-            }
-        }
-        // Pushed, each written once (filling slots first wrote every 56-byte record twice).
-        out.extend((0..bundle.len()).map(|l| {
-            (best.found[l] && active[l]).then(|| SceneHit {
-                set: best.set[l],
-                prim: best.prim[l],
-                object: best.object[l],
-                hit: best.hit(l),
-            })
-        }));
-        if let Some(top) = &self.top {
-            let first = out.len() - bundle.len();
-            for (l, o) in out[first..].iter_mut().enumerate() {
-                if active[l] {
-                    self.closest_top_rest(top, &bundle.ray(l), t_max, o);
+                for l in 0..bundle.len() {
+                    if active[l] {
+                        let mut best = SceneHit::from_lane(out, l);
+                        self.closest_top_rest(top, &bundle.ray(l), t_max, &mut best);
+                        SceneHit::to_lane(&best, out, l);
+                    }
                 }
             }
         }
@@ -512,6 +542,29 @@ impl SceneGeometry {
     #[inline]
     pub fn surface_to(&self, ray: &Ray, hit: &SceneHit, uv: bool, out: &mut SurfaceHit) {
         self.sets[hit.set as usize].surface_to(hit.prim, ray, &hit.hit, uv, out);
+    }
+
+    /// [`SceneGeometry::surface_to`] for every lane `l` of a bundle query's result with
+    /// `lanes[l]` (texture coordinates where `uv[l]`), into `out[l]`: one call per table the
+    /// lanes hit ([`ShapeSet::surface_bundle`]).
+    pub fn surface_bundle(
+        &self,
+        bundle: &RayBundle,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        uv: &LaneMask,
+        out: &mut [SurfaceHit; LANES],
+    ) {
+        let mut left = *lanes;
+        while let Some(first) = left.iter().position(|&x| x) {
+            let set = hits.set[first];
+            let mut these = [false; LANES];
+            for l in 0..LANES {
+                these[l] = left[l] & (hits.set[l] == set);
+                left[l] &= !these[l];
+            }
+            self.sets[set as usize].surface_bundle(bundle, hits, &these, uv, out);
+        }
     }
 
     /// Surface data of a hit without texture coordinates (cheaper for some shapes).

@@ -31,7 +31,7 @@ pub use engine::{Engine, EngineBuilder, RunReport, SceneSource};
 pub use error::{EngineError, SceneError, StageError};
 pub use error_estimate::{ErrorEstimate, PixelStats, ProgressiveOptions};
 pub use film::Film;
-pub use frame::{CaptureBuffers, FrameCapture, FrameContext, Modes, Tile};
+pub use frame::{CaptureBuffers, FrameCapture, FrameContext, Kept, Modes, Tile};
 pub use geometry::{SceneGeometry, SceneHit, TopLevelSummary};
 pub use phase::Phase;
 pub use plan::{Plan, PlanEntry};

@@ -3,8 +3,10 @@
 //! tables, for camera-like bundles (a narrow cone, often culled) and scattered ones.
 
 use proptest::prelude::*;
-use raystage_core::{DVec3, LANES, Ray, RayBundle, RayPacket, ShapeSet, ShapeTable};
-use raystage_engine::SceneGeometry;
+use raystage_core::{
+    BundleHits, DVec3, LANES, LaneHits, Ray, RayBundle, RayPacket, ShapeSet, ShapeTable,
+};
+use raystage_engine::{SceneGeometry, SceneHit};
 use raystage_shapes::plane::{Plane, PlaneShape};
 use raystage_shapes::sphere::Sphere;
 
@@ -72,10 +74,16 @@ proptest! {
         for (l, j) in jitter.iter().enumerate().take(len) {
             b.set_dir(l, aim + *j * spread);
         }
-        let mut got = vec![None; 2]; // results are appended
-        g.closest_bundle(&b, t_max, &mut got);
-        prop_assert_eq!(got.len(), 2 + len);
-        let got = &got[2..];
+        // Stale results from an earlier query must all be overwritten.
+        let mut got = BundleHits {
+            found: [true; LANES],
+            ..BundleHits::default()
+        };
+        g.closest_bundle(&b, t_max, &mut got, &mut LaneHits::default());
+        for l in len..LANES {
+            prop_assert!(!got.found[l], "lane {} past the bundle has a hit", l);
+        }
+        let got: Vec<_> = (0..len).map(|l| SceneHit::from_lane(&got, l)).collect();
         let active = [true; LANES];
         let blocked = g.occluded_bundle(&b, t_max, &active);
         for l in 0..len {

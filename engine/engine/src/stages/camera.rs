@@ -1,6 +1,7 @@
 //! `extract-camera` and `camera-rays`.
 
-use raystage_core::{Camera, CameraBasis, LANES, Ray, SampleMethod, SampleSet};
+use raystage_core::sampler::PixelSampler;
+use raystage_core::{Camera, CameraBasis, LANES, RayBundle, SampleMethod, SampleSet};
 
 use crate::{FrameContext, Need, Phase, SceneTables, Stage, StageContext, StageError, Tile};
 
@@ -75,62 +76,96 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
     let n = frame.settings.supersample.max(1);
     let inv = 1.0 / f64::from(n);
     let set = sample_set(frame);
-    for i in 0..tile.pixel_count() {
-        let (x, y) = tile.pixel_xy(i);
-        let (x, y) = (f64::from(x), f64::from(y));
-        match frame.settings.sample_method {
-            SampleMethod::Uniform => {
-                for m1 in 0..n {
-                    for m2 in 0..n {
-                        tile.rays
-                            .push(basis.ray(x + f64::from(m1) * inv, y + f64::from(m2) * inv));
-                    }
-                }
+    let spp = frame.spp as usize;
+    let total = tile.sample_count();
+    tile.rays
+        .set_len(total.div_ceil(LANES), || RayBundle::new(basis.eye, 0));
+    let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
+    let (mut px, mut py) = ([0.0; LANES], [0.0; LANES]);
+    let mut local = [0u32; LANES];
+    let mut pixels = [set.pixel(0); LANES];
+    for b in 0..tile.rays.len() {
+        let k0 = b * LANES;
+        let m = (total - k0).min(LANES);
+        let (i0, s0) = (k0 / spp, k0 % spp);
+        let one_pixel = s0 + m <= spp;
+        if one_pixel {
+            // The common case (spp a multiple of the lanes, or more than them): one pixel.
+            let (x, y) = tile.pixel_xy(i0);
+            px = [f64::from(x); LANES];
+            py = [f64::from(y); LANES];
+            for (l, local) in local.iter_mut().enumerate() {
+                *local = (s0 + l.min(m - 1)) as u32;
             }
-            SampleMethod::Random => {
-                let pixel = set.pixel(tile.global_pixel(i));
-                let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
-                let mut s = 0;
-                while s < frame.spp {
-                    let m = ((frame.spp - s) as usize).min(LANES);
-                    pixel.camera_2d_lanes(s, m, &mut u, &mut v);
-                    // Written straight into the tile's buffer (a copy from a local array
-                    // cost a tenth of the stage).
-                    let at = tile.rays.len();
-                    tile.rays.resize(at + m, Ray::new(basis.eye, basis.eye));
-                    random_rays(basis, x, y, &u, &v, &mut tile.rays[at..]);
-                    s += m as u32;
+            pixels[0] = set.pixel(tile.global_pixel(i0));
+        } else {
+            let (mut i, mut s) = (i0, s0);
+            for l in 0..m {
+                let (x, y) = tile.pixel_xy(i);
+                (px[l], py[l], local[l]) = (f64::from(x), f64::from(y), s as u32);
+                if l == 0 || s == 0 {
+                    pixels[l] = set.pixel(tile.global_pixel(i));
+                } else {
+                    pixels[l] = pixels[l - 1];
+                }
+                s += 1;
+                if s == spp {
+                    (i, s) = (i + 1, 0);
                 }
             }
         }
+        match frame.settings.sample_method {
+            // The grid's cell (m1, m2) is sample m1 * n + m2.
+            SampleMethod::Uniform => {
+                for l in 0..m {
+                    u[l] = f64::from(local[l] / n) * inv;
+                    v[l] = f64::from(local[l] % n) * inv;
+                }
+            }
+            // One pixel: its key is shared, not gathered lane by lane.
+            SampleMethod::Random if one_pixel => {
+                pixels[0].camera_2d_lanes(s0 as u32, m, &mut u, &mut v);
+            }
+            SampleMethod::Random => {
+                PixelSampler::camera_2d_each(&pixels, &local, m, &mut u, &mut v)
+            }
+        }
+        // Written straight into the tile's bundle (a copy from a local array cost a tenth
+        // of the stage). Lanes from `m` on hold finite filler.
+        let bundle = &mut tile.rays[b];
+        bundle.reset(basis.eye, m);
+        random_rays(basis, &px, &py, &u, &v, bundle);
     }
-    tile.counters.camera_rays += tile.rays.len() as u64;
+    tile.counters.camera_rays += total as u64;
 }
 
 raystage_core::simd_dispatch!(
-    /// [`random_rays_lanes`] compiled for the widest SIMD the CPU has.
+    /// [`rays_lanes`] compiled for the widest SIMD the CPU has.
     fn random_rays(
         basis: &CameraBasis,
-        x: f64,
-        y: f64,
+        x: &[f64; LANES],
+        y: &[f64; LANES],
         u: &[f64; LANES],
         v: &[f64; LANES],
-        out: &mut [Ray],
-    ) => random_rays_lanes
+        out: &mut RayBundle,
+    ) => rays_lanes
 );
 
-/// The rays through `(x + u[l], y + v[l])` into `out` (at most `LANES`), lane by lane
-/// ([`CameraBasis::ray`]).
+/// The directions of the rays through `(x[l] + u[l], y[l] + v[l])` into the bundle's lanes
+/// ([`CameraBasis::ray`]; the bundle's origin is the eye).
 #[inline(always)]
-fn random_rays_lanes(
+fn rays_lanes(
     basis: &CameraBasis,
-    x: f64,
-    y: f64,
+    x: &[f64; LANES],
+    y: &[f64; LANES],
     u: &[f64; LANES],
     v: &[f64; LANES],
-    out: &mut [Ray],
+    out: &mut RayBundle,
 ) {
-    for (l, ray) in out.iter_mut().take(LANES).enumerate() {
-        *ray = basis.ray(x + u[l], y + v[l]);
+    for l in 0..LANES {
+        let d = basis.ray(x[l] + u[l], y[l] + v[l]).dir;
+        out.x[l] = d.x;
+        out.y[l] = d.y;
+        out.z[l] = d.z;
     }
 }

@@ -1,8 +1,8 @@
 //! `cast`: the closest hit of every camera ray.
 
-use raystage_core::{LANES, RayBundle};
+use raystage_core::{BundleHits, LANES, LaneHits};
 
-use crate::{FrameContext, Need, Phase, SceneGeometry, Stage, Tile};
+use crate::{FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, Tile};
 
 /// The stage.
 #[must_use]
@@ -20,41 +20,34 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         .resources
         .get::<SceneGeometry>()
         .expect("planned after link");
+    tile.hits.set_len(tile.rays.len(), BundleHits::default);
     if frame.modes.detailed_stats {
         let mut cost = raystage_core::TraversalCost::default();
-        let hits = tile
-            .rays
-            .iter()
-            .map(|r| geometry.closest_counted(r, f64::INFINITY, &mut cost));
-        tile.hits.extend(hits);
+        for (bundle, hits) in tile.rays.iter().zip(tile.hits.iter_mut()) {
+            hits.found = [false; LANES];
+            for l in 0..bundle.len() {
+                let h = geometry.closest_counted(&bundle.ray(l), f64::INFINITY, &mut cost);
+                SceneHit::to_lane(&h, hits, l);
+            }
+        }
         tile.counters.bvh_nodes_visited += cost.bvh_nodes;
         tile.counters.primitive_tests += cost.primitives;
     } else {
-        // Chunks of rays from one origin (a pinhole camera's samples) go as bundles. Single
-        // rays' hits are written in place: collecting them by value copied each 56-byte hit
-        // out of a temporary just written field by field (a store-forwarding stall).
-        for rays in tile.rays.chunks(LANES) {
-            match RayBundle::try_from_rays(rays) {
-                Some(bundle) => geometry.closest_bundle(&bundle, f64::INFINITY, &mut tile.hits),
-                None => {
-                    for r in rays {
-                        tile.hits.push(None);
-                        let slot = tile.hits.last_mut().expect("just pushed");
-                        geometry.closest_to(r, f64::INFINITY, slot);
-                    }
-                }
-            }
+        // A pixel's samples (one origin: the eye) go as bundles, their hits written in place.
+        let mut scratch = LaneHits::default();
+        for (bundle, hits) in tile.rays.iter().zip(tile.hits.iter_mut()) {
+            geometry.closest_bundle(bundle, f64::INFINITY, hits, &mut scratch);
         }
     }
     let pixels = tile.pixel_count();
-    if let Some(c) = &mut tile.capture {
+    if let Some(mut c) = tile.capture.take() {
         // The first sample of each pixel stands for the pixel in the debug images.
         for i in 0..pixels {
             let k = i * frame.spp as usize;
-            let ray = &tile.rays[k];
-            match &tile.hits[k] {
+            let (ray, hit) = (tile.ray(k), tile.hit(k));
+            match hit {
                 Some(h) => {
-                    let s = geometry.surface(ray, h);
+                    let s = geometry.surface(&ray, &h);
                     c.depth.push((h.hit.t * ray.dir.length()) as f32);
                     c.normal.push(s.n.as_vec3().to_array());
                     c.object.push(h.object as i32);
@@ -66,5 +59,6 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
                 }
             }
         }
+        tile.capture = Some(c);
     }
 }

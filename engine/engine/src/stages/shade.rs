@@ -10,6 +10,7 @@
 //! ```
 
 use raystage_core::float::offset_ray_origin;
+use raystage_core::sampler::PixelSampler;
 use raystage_core::{
     DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Sampler, Surface, SurfaceHit,
 };
@@ -177,73 +178,104 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let lanes =
         shader.point_lights_only() && geometry.packets_pay_off() && !frame.modes.per_sample_shading;
     let mut scratch = lanes.then(|| Box::new(LaneScratch::new()));
-    for i in 0..tile.pixel_count() {
-        let pixel_sampler = set.pixel(tile.global_pixel(i));
-        let samples_before = counters.light_samples;
-        let mut out = SampleOut {
-            samples: &mut tile.samples,
-            valid: &mut tile.valid,
-            deepest: 0,
-            direct: Rgb::ZERO,
-        };
-        let first = i * spp as usize;
+    let mut rays = [Ray::new(DVec3::ZERO, DVec3::ZERO); LANES];
+    let mut hits: [Option<SceneHit>; LANES] = [None; LANES];
+    let (x0, y0, w, image_w) = (tile.x0, tile.y0, tile.width as usize, tile.image_width);
+    let pixels: Vec<PixelSampler> = (0..tile.pixel_count())
+        .map(|i| {
+            let (x, y) = (x0 + (i % w) as u32, y0 + (i / w) as u32);
+            set.pixel(u64::from(y) * u64::from(image_w) + u64::from(x))
+        })
+        .collect();
+    let mut cursor = SampleCursor { i: 0, s: 0, spp };
+    let mut out = SampleOut {
+        samples: &mut tile.samples,
+        valid: &mut tile.valid,
+        capture: tile.capture.as_deref_mut(),
+        spp,
+        deepest: 0,
+        direct: Rgb::ZERO,
+        light_samples: 0,
+    };
+    for (bundle, bundle_hits) in tile.rays.iter().zip(tile.hits.iter()) {
         if let Some(scratch) = &mut scratch {
-            let mut s0 = 0;
-            while s0 < spp {
-                let m = ((spp - s0) as usize).min(LANES);
-                let k = first + s0 as usize;
-                shader.shade_lanes(
-                    &tile.rays[k..k + m],
-                    &tile.hits[k..k + m],
-                    pixel_sampler,
-                    s0,
-                    capture,
-                    &mut counters,
-                    scratch,
-                    &mut out,
-                );
-                s0 += m as u32;
-            }
-        } else {
-            for s in 0..spp {
-                let k = first + s as usize;
-                let mut state = SampleState {
-                    rng: LazySampler::Pending(pixel_sampler, s),
-                    occlusion_calls: 0,
-                    counters: &mut counters,
-                    deepest: 0,
-                    direct: None,
-                    want_direct: capture && s == 0,
-                    rays_left: RAY_BUDGET,
-                };
-                let ray = &tile.rays[k];
-                let c = out.slot();
-                match &tile.hits[k] {
-                    None => *c = sky(ray),
-                    Some(hit) => *c = shader.shade_hit(ray, hit, recursion, &mut state),
-                }
-                let (deepest, direct) = (state.deepest, state.direct);
-                out.finish(deepest, direct, &mut counters);
-            }
+            shader.shade_lanes(
+                bundle,
+                bundle_hits,
+                &pixels,
+                &mut cursor,
+                capture,
+                &mut counters,
+                scratch,
+                &mut out,
+            );
+            continue;
         }
-        let (deepest, direct) = (out.deepest, out.direct);
-        if let Some(c) = &mut tile.capture {
-            c.light_samples
-                .push((counters.light_samples - samples_before) as u32);
-            c.reflection_depth.push(deepest.min(255) as u8);
-            c.direct.push(direct.as_vec3().to_array());
+        // The bundle's rays and hits, one by one, before any is read: built just before
+        // each use, they went through memory in pieces and were read whole (a
+        // store-forwarding stall per sample).
+        for l in 0..bundle.len() {
+            rays[l] = bundle.ray(l);
+            hits[l] = SceneHit::from_lane(bundle_hits, l);
+        }
+        for l in 0..bundle.len() {
+            let (i, s) = cursor.next();
+            let before = counters.light_samples;
+            let mut state = SampleState {
+                rng: LazySampler::Pending(pixels[i], s),
+                occlusion_calls: 0,
+                counters: &mut counters,
+                deepest: 0,
+                direct: None,
+                want_direct: capture && s == 0,
+                rays_left: RAY_BUDGET,
+            };
+            let ray = &rays[l];
+            let c = out.slot();
+            match &hits[l] {
+                None => *c = sky(ray),
+                Some(hit) => *c = shader.shade_hit(ray, hit, recursion, &mut state),
+            }
+            let (deepest, direct) = (state.deepest, state.direct);
+            let taken = counters.light_samples - before;
+            out.finish(deepest, direct, taken, &mut counters);
         }
     }
     tile.counters.add(&counters);
 }
 
-/// Where shaded samples go: the tile's sample and validity buffers, and the pixel's deepest
-/// bounce and primary lighting for the capture.
+/// The pixel and local sample of the next sample to shade, in tile order.
+struct SampleCursor {
+    i: usize,
+    s: u32,
+    spp: u32,
+}
+
+impl SampleCursor {
+    /// The next sample's pixel (in the tile) and local sample index.
+    #[inline]
+    fn next(&mut self) -> (usize, u32) {
+        let at = (self.i, self.s);
+        self.s += 1;
+        if self.s == self.spp {
+            (self.i, self.s) = (self.i + 1, 0);
+        }
+        at
+    }
+}
+
+/// Where shaded samples go: the tile's sample and validity buffers, and (capture mode) each
+/// pixel's light samples, deepest bounce and primary lighting, pushed when its last sample
+/// is finished.
 struct SampleOut<'a> {
     samples: &'a mut Vec<Rgb>,
     valid: &'a mut Vec<bool>,
+    capture: Option<&'a mut crate::CaptureBuffers>,
+    spp: u32,
+    /// The current pixel's deepest bounce, lighting and light samples so far.
     deepest: u32,
     direct: Rgb,
+    light_samples: u64,
 }
 
 impl SampleOut<'_> {
@@ -256,14 +288,16 @@ impl SampleOut<'_> {
         self.samples.last_mut().expect("just pushed")
     }
 
-    /// Finishes the sample just written into [`SampleOut::slot`] (a non-finite colour is
-    /// dropped to zero and counted).
+    /// Finishes the sample just written into [`SampleOut::slot`], which took `light_samples`
+    /// light samples (a non-finite colour is dropped to zero and counted).
     #[inline]
-    fn finish(&mut self, deepest: u32, direct: Option<Rgb>, counters: &mut Counters) {
-        self.deepest = self.deepest.max(deepest);
-        if let Some(d) = direct {
-            self.direct = d;
-        }
+    fn finish(
+        &mut self,
+        deepest: u32,
+        direct: Option<Rgb>,
+        light_samples: u64,
+        counters: &mut Counters,
+    ) {
         let c = self.samples.last_mut().expect("slot taken");
         let ok = c.is_finite();
         if !ok {
@@ -271,6 +305,19 @@ impl SampleOut<'_> {
             *c = Rgb::ZERO;
         }
         self.valid.push(ok);
+        if let Some(cap) = &mut self.capture {
+            self.deepest = self.deepest.max(deepest);
+            if let Some(d) = direct {
+                self.direct = d;
+            }
+            self.light_samples += light_samples;
+            if self.samples.len().is_multiple_of(self.spp as usize) {
+                cap.light_samples.push(self.light_samples as u32);
+                cap.reflection_depth.push(self.deepest.min(255) as u8);
+                cap.direct.push(self.direct.as_vec3().to_array());
+                (self.deepest, self.direct, self.light_samples) = (0, Rgb::ZERO, 0);
+            }
+        }
     }
 }
 
@@ -287,7 +334,14 @@ pub const RAY_BUDGET: u32 = 1 << 16;
 #[inline]
 #[must_use]
 pub fn sky(ray: &Ray) -> Rgb {
-    let g = 1.0 - ray.dir.z;
+    sky_of(ray.dir)
+}
+
+/// [`sky`] of a ray with direction `d`.
+#[inline]
+#[must_use]
+pub fn sky_of(d: DVec3) -> Rgb {
+    let g = 1.0 - d.z;
     Rgb::new(g, g, 1.0)
 }
 
@@ -391,7 +445,7 @@ impl Shader<'_> {
             }
             col = c * l;
         }
-        self.secondary(ray, &s, m, depth, col, st)
+        self.secondary(ray.dir, &s, m, depth, col, st)
     }
 
     /// The hit's surface data (texture coordinates only where material `m`'s texture reads
@@ -423,7 +477,7 @@ impl Shader<'_> {
     #[inline]
     fn secondary(
         &self,
-        ray: &Ray,
+        d: DVec3,
         s: &SurfaceHit,
         m: &Material,
         depth: u32,
@@ -431,7 +485,6 @@ impl Shader<'_> {
         st: &mut SampleState<'_>,
     ) -> Rgb {
         let surface = &m.surface;
-        let d = ray.dir;
         if depth > 0 && surface.reflection > 0.0 && st.take_ray() {
             let r = d - 2.0 * d.dot(s.n) * s.n;
             st.counters.reflection_rays += 1;

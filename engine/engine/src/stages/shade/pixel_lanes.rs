@@ -1,13 +1,15 @@
 //! The lane path of shading: a pixel's samples together, their primary hits lit by one
 //! shadow-ray packet per point light, the rest sample by sample as [`Shader::shade_hit`].
 
-use raystage_core::{DVec3, LANES, Ray, RayPacket, Rgb, SurfaceHit};
+use raystage_core::sampler::PixelSampler;
+use raystage_core::{BundleHits, DVec3, LANES, RayBundle, RayPacket, Rgb, SurfaceHit};
 
 use super::{
-    LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleOut, SampleState, Shader, lambert, shadow_ray, sky,
+    LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleOut, SampleState, Shader, lambert, shadow_ray,
+    sky_of,
 };
+use crate::Counters;
 use crate::tables::Material;
-use crate::{Counters, SceneHit};
 
 /// Per-lane buffers of [`Shader::shade_lanes`], made once per tile: clearing them for every
 /// pixel filled the store buffer.
@@ -42,23 +44,24 @@ impl Shader<'_> {
         !(self.features.soft_shadows || self.features.forced_light_samples)
     }
 
-    /// Samples `s0..s0 + rays.len()` of one pixel (at most [`LANES`]), as per-sample
-    /// [`Shader::shade_hit`] would shade them, with the primary hits' shadow rays to each
-    /// point light tested as one packet ([`SceneGeometry::occluded_packet`]). Requires
-    /// [`Shader::point_lights_only`]. Each sample's colour and validity are pushed to `out`.
+    /// The samples of one bundle of camera rays (their pixels' samplers in `pixels`, lane 0
+    /// at `cursor`, which advances past the bundle), as per-sample [`Shader::shade_hit`] would shade
+    /// them, with the primary hits' shadow rays to each point light tested as one packet
+    /// ([`SceneGeometry::occluded_packet`]). Requires [`Shader::point_lights_only`]. Each
+    /// sample's colour and validity are pushed to `out`.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn shade_lanes(
         &self,
-        rays: &[Ray],
-        hits: &[Option<SceneHit>],
-        pixel: raystage_core::sampler::PixelSampler,
-        s0: u32,
+        rays: &RayBundle,
+        hits: &BundleHits,
+        pixels: &[PixelSampler],
+        cursor: &mut super::SampleCursor,
         want_direct: bool,
         counters: &mut Counters,
         scratch: &mut LaneScratch,
         out: &mut SampleOut,
     ) {
-        debug_assert!(self.point_lights_only() && rays.len() <= LANES);
+        debug_assert!(self.point_lights_only());
         let n = rays.len();
         let recursion = self.settings.recursion;
         // Primary surfaces, their own colours, and which need lighting.
@@ -72,16 +75,26 @@ impl Shader<'_> {
             to_light,
         } = scratch;
         let mut lit = [false; LANES];
+        let mut uv = [false; LANES];
+        // Directions kept apart: rebuilt from the lanes for each use, they went through
+        // memory in pieces just before being read whole (a stall per sample).
+        let mut dirs = [DVec3::ZERO; LANES];
         for l in 0..n {
-            if let Some(hit) = &hits[l] {
-                let m = &self.shading.materials[hit.object as usize];
-                self.geometry
-                    .surface_to(&rays[l], hit, m.texture.is_some(), &mut surf[l]);
-                if m.surface.reflection < 1.0 {
-                    own[l] = self.own_colour(m, &surf[l], counters);
-                    lit[l] = !m.surface.unlit;
-                }
+            dirs[l] = rays.dir(l);
+            if hits.found[l] {
+                let m = &self.shading.materials[hits.object[l] as usize];
+                uv[l] = m.texture.is_some();
                 mat[l] = Some(m);
+            }
+        }
+        self.geometry
+            .surface_bundle(rays, hits, &hits.found, &uv, surf);
+        for l in 0..n {
+            if let Some(m) = mat[l]
+                && m.surface.reflection < 1.0
+            {
+                own[l] = self.own_colour(m, &surf[l], counters);
+                lit[l] = !m.surface.unlit;
             }
         }
         // Lighting, light by light: [`Shader::light_sample`]'s values, one packet per light.
@@ -101,7 +114,7 @@ impl Shader<'_> {
                     }
                     counters.light_samples += 1;
                     let ray;
-                    (to_light[l], dot[l], ray) = shadow_ray(&surf[l], rays[l].dir, li.position);
+                    (to_light[l], dot[l], ray) = shadow_ray(&surf[l], dirs[l], li.position);
                     if let Some(ray) = ray {
                         packet.set_ray(l, &ray);
                         cast[l] = true;
@@ -124,15 +137,16 @@ impl Shader<'_> {
         // The rest, sample by sample in order.
         for l in 0..n {
             let c = out.slot();
+            let (i, s) = cursor.next();
             let Some(m) = mat[l] else {
                 // The sky needs no sample state.
-                *c = sky(&rays[l]);
-                out.finish(0, None, counters);
+                *c = sky_of(dirs[l]);
+                out.finish(0, None, 0, counters);
                 continue;
             };
-            let s = s0 + l as u32;
+            let before = counters.light_samples;
             let mut st = SampleState {
-                rng: LazySampler::Pending(pixel, s),
+                rng: LazySampler::Pending(pixels[i], s),
                 occlusion_calls: 0,
                 counters,
                 deepest: 0,
@@ -148,9 +162,12 @@ impl Shader<'_> {
                 }
                 col = own[l] * lt;
             }
-            *c = self.secondary(&rays[l], &surf[l], m, recursion, col, &mut st);
+            *c = self.secondary(dirs[l], &surf[l], m, recursion, col, &mut st);
             let (deepest, direct) = (st.deepest, st.direct);
-            out.finish(deepest, direct, counters);
+            // The primary hit's light samples (one per light), and those of its bounces.
+            let taken = if lit[l] { self.lights.len() as u64 } else { 0 };
+            let taken = taken + counters.light_samples - before;
+            out.finish(deepest, direct, taken, counters);
         }
     }
 }
