@@ -441,3 +441,39 @@ fn bundles_spanning_pixels_keep_each_pixel_its_samples() {
         );
     }
 }
+
+/// Reflections bounced level by level in lanes (recursion up to 32, no refraction or
+/// occlusion) give the per-sample recursion's image, deepest bounces and light-sample counts;
+/// deeper recursion (40) takes the per-sample bounces from the lane path's primary hits.
+#[test]
+fn lane_bounces_equal_per_sample_bounces() {
+    let mut second_bounces = false;
+    for name in ["spheres.ron", "legacy/scene2.ron", "legacy/scene3.ron"] {
+        for recursion in [2, 5, 40] {
+            let render = |per_sample_shading: bool| {
+                let mut e = engine_with(&scene(name));
+                e.settings_mut().output = None;
+                let s = e.settings_mut();
+                s.width = (s.width / 8).max(8);
+                s.height = (s.height / 8).max(6);
+                s.recursion = recursion;
+                e.set_modes(Modes {
+                    per_sample_shading,
+                    capture: true,
+                    ..Modes::default()
+                });
+                let report = e.run().unwrap();
+                let film = e.resources().get::<Film>().unwrap().clone();
+                let capture = e.resources().get::<FrameCapture>().unwrap().clone();
+                (film, capture, report.counters)
+            };
+            let (lanes, reference) = (render(false), render(true));
+            assert!(lanes.0 == reference.0, "{name} at {recursion}: the image differs");
+            assert_eq!(lanes.1, reference.1, "{name} at {recursion}: capture differs");
+            assert_eq!(lanes.2, reference.2, "{name} at {recursion}: counters differ");
+            let deepest = lanes.1.buffers.reflection_depth.iter().max().copied();
+            second_bounces |= deepest >= Some(2);
+        }
+    }
+    assert!(second_bounces, "no scene bounced twice: the deeper levels went untested");
+}

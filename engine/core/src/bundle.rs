@@ -219,6 +219,16 @@ impl RayPacket {
         self.len = len.min(LANES);
     }
 
+    /// Becomes the bundle's rays (its origin in every lane).
+    #[inline]
+    pub fn set_from_bundle(&mut self, b: &RayBundle) {
+        self.ox = [b.origin.x; LANES];
+        self.oy = [b.origin.y; LANES];
+        self.oz = [b.origin.z; LANES];
+        (self.x, self.y, self.z) = (b.x, b.y, b.z);
+        self.len = b.len();
+    }
+
     /// A packet from a list of rays (at most [`LANES`]).
     #[must_use]
     pub fn from_rays(rays: &[Ray]) -> Self {

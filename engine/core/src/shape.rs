@@ -76,6 +76,19 @@ pub trait Shape: Send + Sync + 'static {
         }
     }
 
+    /// [`Shape::intersect`] for each ray `l < packet.len()` of a packet (own origins), as
+    /// [`Shape::intersect_bundle`] gives them. Override to test the lanes in SIMD.
+    fn intersect_packet(&self, packet: &RayPacket, t_max: f64, out: &mut LaneHits) {
+        for l in 0..LANES {
+            out.hit[l] = false;
+            if l < packet.len()
+                && let Some(h) = self.intersect(&packet.ray(l), t_max)
+            {
+                out.set(l, &h);
+            }
+        }
+    }
+
     /// [`Shape::intersect`] that also counts its work, for statistics and heat maps. The
     /// default counts one primitive test; shapes with inner structure (meshes) count nodes.
     fn intersect_counted(
@@ -145,12 +158,12 @@ pub trait ShapeSet: Send + Sync {
             self.surface_geometry(prim, ray, hit)
         };
     }
-    /// [`ShapeSet::surface_to`] for every lane `l` of a bundle query's result with
+    /// [`ShapeSet::surface_to`] for every lane `l` of a batched query's result with
     /// `lanes[l]` (a hit on this table), into `out[l]`, with texture coordinates where
     /// `uv[l]`. The default goes lane by lane; [`ShapeTable`] calls its shape directly.
-    fn surface_bundle(
+    fn surface_packet(
         &self,
-        bundle: &RayBundle,
+        packet: &RayPacket,
         hits: &BundleHits,
         lanes: &LaneMask,
         uv: &LaneMask,
@@ -158,7 +171,7 @@ pub trait ShapeSet: Send + Sync {
     ) {
         for l in 0..LANES {
             if lanes[l] {
-                let ray = bundle.ray(l);
+                let ray = packet.ray(l);
                 self.surface_to(hits.prim[l], &ray, &hits.hit(l), uv[l], &mut out[l]);
             }
         }
@@ -245,6 +258,34 @@ pub trait ShapeSet: Send + Sync {
                 t_max
             };
             if let Some((prim, h)) = self.closest(&bundle.ray(l), limit) {
+                best.offer(l, t_max, set, prim, self.object(prim), &h);
+            }
+        }
+    }
+
+    /// [`ShapeSet::closest_bundle`] for a packet (own origins). The default asks
+    /// [`ShapeSet::closest`] ray by ray; [`ShapeTable`] tests each primitive on the whole
+    /// packet ([`Shape::intersect_packet`]).
+    fn closest_packet(
+        &self,
+        packet: &RayPacket,
+        set: u32,
+        t_max: f64,
+        active: &LaneMask,
+        best: &mut BundleHits,
+        scratch: &mut LaneHits,
+    ) {
+        let _ = scratch;
+        for l in 0..packet.len() {
+            if !active[l] {
+                continue;
+            }
+            let limit = if best.found[l] {
+                next_up(best.t[l])
+            } else {
+                t_max
+            };
+            if let Some((prim, h)) = self.closest(&packet.ray(l), limit) {
                 best.offer(l, t_max, set, prim, self.object(prim), &h);
             }
         }
@@ -458,9 +499,9 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
             shape.surface_geometry(ray, hit)
         };
     }
-    fn surface_bundle(
+    fn surface_packet(
         &self,
-        bundle: &RayBundle,
+        packet: &RayPacket,
         hits: &BundleHits,
         lanes: &LaneMask,
         uv: &LaneMask,
@@ -471,7 +512,7 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         for l in 0..LANES {
             if lanes[l] {
                 let shape = &self.shapes[hits.prim[l] as usize];
-                let (ray, hit) = (bundle.ray(l), hits.hit(l));
+                let (ray, hit) = (packet.ray(l), hits.hit(l));
                 out[l] = if uv[l] {
                     shape.surface(&ray, &hit)
                 } else {
@@ -557,6 +598,24 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
             shape.intersect_bundle(bundle, t_max, hits);
             // A culled or missed bundle (the common case) has nothing to merge.
+            if crate::bundle::any_set(&hits.hit) {
+                best.merge(hits, active, t_max, set, i as u32, object);
+            }
+        }
+    }
+
+    fn closest_packet(
+        &self,
+        packet: &RayPacket,
+        set: u32,
+        t_max: f64,
+        active: &LaneMask,
+        best: &mut BundleHits,
+        scratch: &mut LaneHits,
+    ) {
+        let hits = scratch;
+        for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
+            shape.intersect_packet(packet, t_max, hits);
             if crate::bundle::any_set(&hits.hit) {
                 best.merge(hits, active, t_max, set, i as u32, object);
             }

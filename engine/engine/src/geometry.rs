@@ -278,6 +278,46 @@ impl SceneGeometry {
         }
     }
 
+    /// [`SceneGeometry::closest`] for each `active` ray of a packet (own origins), written
+    /// to `out` lane by lane (other lanes and invalid rays get none): exactly the per-ray
+    /// answers, each table testing the whole packet ([`ShapeSet::closest_packet`]); beside a
+    /// top level, the unbounded tables do and the BVH goes ray by ray.
+    pub fn closest_packet(
+        &self,
+        packet: &RayPacket,
+        t_max: f64,
+        active: &LaneMask,
+        out: &mut BundleHits,
+        scratch: &mut LaneHits,
+    ) {
+        let skip = skipped_packet_lanes(packet, active);
+        let mut active = skip.map(|s| !s);
+        for (l, a) in active.iter_mut().enumerate() {
+            *a &= l < packet.len();
+        }
+        out.found = [false; LANES];
+        match &self.top {
+            None => {
+                for (si, set) in self.sets.iter().enumerate() {
+                    set.closest_packet(packet, si as u32, t_max, &active, out, scratch);
+                }
+            }
+            Some(top) => {
+                for &si in &top.unbounded_sets {
+                    let set = &self.sets[si as usize];
+                    set.closest_packet(packet, si, t_max, &active, out, scratch);
+                }
+                for l in 0..packet.len() {
+                    if active[l] {
+                        let mut best = SceneHit::from_lane(out, l);
+                        self.closest_top_rest(top, &packet.ray(l), t_max, &mut best);
+                        SceneHit::to_lane(&best, out, l);
+                    }
+                }
+            }
+        }
+    }
+
     /// [`SceneGeometry::closest`] over every table (no top level), for a valid ray.
     fn closest_flat(&self, ray: &Ray, t_max: f64, out: &mut Option<SceneHit>) {
         *out = None;
@@ -544,12 +584,12 @@ impl SceneGeometry {
         self.sets[hit.set as usize].surface_to(hit.prim, ray, &hit.hit, uv, out);
     }
 
-    /// [`SceneGeometry::surface_to`] for every lane `l` of a bundle query's result with
+    /// [`SceneGeometry::surface_to`] for every lane `l` of a batched query's result with
     /// `lanes[l]` (texture coordinates where `uv[l]`), into `out[l]`: one call per table the
-    /// lanes hit ([`ShapeSet::surface_bundle`]).
-    pub fn surface_bundle(
+    /// lanes hit ([`ShapeSet::surface_packet`]).
+    pub fn surface_packet(
         &self,
-        bundle: &RayBundle,
+        packet: &RayPacket,
         hits: &BundleHits,
         lanes: &LaneMask,
         uv: &LaneMask,
@@ -563,7 +603,7 @@ impl SceneGeometry {
                 these[l] = left[l] & (hits.set[l] == set);
                 left[l] &= !these[l];
             }
-            self.sets[set as usize].surface_bundle(bundle, hits, &these, uv, out);
+            self.sets[set as usize].surface_packet(packet, hits, &these, uv, out);
         }
     }
 

@@ -120,6 +120,11 @@ impl Shape for PlaneShape {
         plane_packet_simd(self, packet, t_max, done);
     }
 
+    /// [`PlaneShape::intersect`] on every lane, each with its own origin.
+    fn intersect_packet(&self, packet: &RayPacket, t_max: f64, out: &mut LaneHits) {
+        plane_packet_hits_simd(self, packet, t_max, out);
+    }
+
     /// [`PlaneShape::intersect`] on every lane with the origin's distance computed once.
     fn intersect_bundle(&self, bundle: &RayBundle, t_max: f64, out: &mut LaneHits) {
         let w = self.point - bundle.origin;
@@ -203,6 +208,31 @@ fn plane_packet_lanes(pl: &PlaneShape, p: &RayPacket, t_max: f64, done: &mut Lan
         let hit = ((num > 0.0) == (denom > 0.0)) & (num.abs() > num_err) & (t > 0.0) & (t < t_max);
         done[l] |= hit & (l < len);
     }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`plane_packet_hits_lanes`] compiled for the widest SIMD the CPU has.
+    fn plane_packet_hits_simd(pl: &PlaneShape, p: &RayPacket, t_max: f64, out: &mut LaneHits) => plane_packet_hits_lanes
+);
+
+/// [`PlaneShape::intersect`]'s tests and `t`, branch-free, lane by lane.
+#[inline(always)]
+fn plane_packet_hits_lanes(pl: &PlaneShape, p: &RayPacket, t_max: f64, out: &mut LaneHits) {
+    let len = p.len();
+    let (n, point) = (pl.n, pl.point);
+    let (n_abs, point_abs) = (n.abs(), point.abs());
+    for l in 0..LANES {
+        let origin = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
+        let denom = DVec3::new(p.x[l], p.y[l], p.z[l]).dot(n);
+        let num = (point - origin).dot(n);
+        let num_err = gamma(4) * (point_abs + origin.abs()).dot(n_abs);
+        let t = num / denom;
+        let hit = ((num > 0.0) == (denom > 0.0)) & (num.abs() > num_err) & (t > 0.0) & (t < t_max);
+        out.hit[l] = hit & (l < len);
+        out.t[l] = t;
+    }
+    out.param = [DVec2::ZERO; LANES];
+    out.sub = [0; LANES];
 }
 
 /// Registers `Plane` and the `gather-planes` stage.

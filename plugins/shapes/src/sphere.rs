@@ -193,6 +193,12 @@ impl Shape for Sphere {
         intersect_bundle_simd(self, bundle, t_max, out);
     }
 
+    /// [`Sphere::intersect`]'s operations lane by lane with each lane's origin terms (none
+    /// when every ray starts outside and moves away: reflections off the sphere itself).
+    fn intersect_packet(&self, packet: &RayPacket, t_max: f64, out: &mut LaneHits) {
+        intersect_packet_simd(self, packet, t_max, out);
+    }
+
     fn surface(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         let mut s = self.surface_geometry(ray, hit);
         s.uv = spherical_uv(s.n);
@@ -392,6 +398,36 @@ fn occluded_packet_lanes(s: &Sphere, p: &RayPacket, t_max: f64, done: &mut LaneM
         let (t, ok) = o.root(DVec3::new(p.x[l], p.y[l], p.z[l]));
         done[l] |= ok & (t < t_max) & (l < len);
     }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`intersect_packet_lanes`] compiled for the widest SIMD the CPU has.
+    fn intersect_packet_simd(s: &Sphere, p: &RayPacket, t_max: f64, out: &mut LaneHits) => intersect_packet_lanes
+);
+
+/// [`Sphere::intersect`]'s operations on every lane with its own origin terms, after the
+/// test that rejects a packet whose every ray starts outside and moves away.
+#[inline(always)]
+fn intersect_packet_lanes(s: &Sphere, p: &RayPacket, t_max: f64, out: &mut LaneHits) {
+    let len = p.len();
+    let mut away = [false; LANES];
+    for l in 0..LANES {
+        let f = DVec3::new(p.ox[l], p.oy[l], p.oz[l]) - s.center;
+        let d = DVec3::new(p.x[l], p.y[l], p.z[l]);
+        away[l] = (f.length_squared() > s.radius * s.radius && f.dot(d) > 0.0) | (l >= len);
+    }
+    if away.iter().all(|&a| a) {
+        out.hit = [false; LANES];
+        return;
+    }
+    for l in 0..LANES {
+        let o = OriginTerms::new(s, DVec3::new(p.ox[l], p.oy[l], p.oz[l]));
+        let (t, ok) = o.root(DVec3::new(p.x[l], p.y[l], p.z[l]));
+        out.hit[l] = ok & (t < t_max) & (l < len);
+        out.t[l] = t;
+    }
+    out.param = [DVec2::ZERO; LANES];
+    out.sub = [0; LANES];
 }
 
 /// Legacy sphere angles from the outward unit normal: `ax = atan2(n.y, n.x) / pi` in [0, 2),
