@@ -468,12 +468,24 @@ fn lane_bounces_equal_per_sample_bounces() {
                 (film, capture, report.counters)
             };
             let (lanes, reference) = (render(false), render(true));
-            assert!(lanes.0 == reference.0, "{name} at {recursion}: the image differs");
-            assert_eq!(lanes.1, reference.1, "{name} at {recursion}: capture differs");
-            assert_eq!(lanes.2, reference.2, "{name} at {recursion}: counters differ");
+            assert!(
+                lanes.0 == reference.0,
+                "{name} at {recursion}: the image differs"
+            );
+            assert_eq!(
+                lanes.1, reference.1,
+                "{name} at {recursion}: capture differs"
+            );
+            assert_eq!(
+                lanes.2, reference.2,
+                "{name} at {recursion}: counters differ"
+            );
             let deepest = lanes.1.buffers.reflection_depth.iter().max().copied();
             second_bounces |= deepest >= Some(2);
         }
     }
-    assert!(second_bounces, "no scene bounced twice: the deeper levels went untested");
+    assert!(
+        second_bounces,
+        "no scene bounced twice: the deeper levels went untested"
+    );
 }
