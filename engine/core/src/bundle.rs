@@ -8,6 +8,9 @@ use crate::{DVec3, Ray};
 /// remainder loop); lanes at or past [`RayBundle::len`] hold finite filler and are ignored.
 pub const LANES: usize = 16;
 
+/// Vectors (points, colours) by lane as a structure of arrays: `[x, y, z][lane]`.
+pub type Lanes3 = [[f64; LANES]; 3];
+
 /// Per-lane flags of a bundle query: `true` = this ray is settled (occluded, or not to be
 /// tested).
 pub type LaneMask = [bool; LANES];

@@ -48,6 +48,63 @@ pub fn offset_ray_origin(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DVec3 {
     po
 }
 
+/// [`offset_ray_origin`] without branches, for SIMD lane loops: the same value for every
+/// input, bit for bit (tested).
+#[inline(always)]
+#[must_use]
+pub fn offset_ray_origin_lanes(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DVec3 {
+    let d = n.abs().dot(p_err);
+    let off = n * d;
+    let off = if w.dot(n) < 0.0 { -off } else { off };
+    let po = p + off;
+    let step = |po: f64, off: f64| {
+        let up = next_up_lanes(po);
+        let down = next_down_lanes(po);
+        if off > 0.0 {
+            up
+        } else if off < 0.0 {
+            down
+        } else {
+            po
+        }
+    };
+    DVec3::new(step(po.x, off.x), step(po.y, off.y), step(po.z, off.z))
+}
+
+/// `f64::next_up` without branches (selects only).
+#[inline(always)]
+fn next_up_lanes(x: f64) -> f64 {
+    const SIGN: u64 = 1 << 63;
+    let bits = x.to_bits();
+    let abs = bits & !SIGN;
+    let next = if abs == 0 {
+        1
+    } else if bits == abs {
+        bits.wrapping_add(1)
+    } else {
+        bits.wrapping_sub(1)
+    };
+    let keep = x.is_nan() | (bits == f64::INFINITY.to_bits());
+    if keep { x } else { f64::from_bits(next) }
+}
+
+/// `f64::next_down` without branches (selects only).
+#[inline(always)]
+fn next_down_lanes(x: f64) -> f64 {
+    const SIGN: u64 = 1 << 63;
+    let bits = x.to_bits();
+    let abs = bits & !SIGN;
+    let next = if abs == 0 {
+        SIGN | 1
+    } else if bits == abs {
+        bits.wrapping_sub(1)
+    } else {
+        bits.wrapping_add(1)
+    };
+    let keep = x.is_nan() | (bits == f64::NEG_INFINITY.to_bits());
+    if keep { x } else { f64::from_bits(next) }
+}
+
 /// Total order "less than" that treats NaN as larger than everything: NaN-safe closest-hit
 /// comparisons (a NaN distance never wins).
 #[inline]
@@ -74,6 +131,51 @@ mod tests {
         let dop = difference_of_products(a, b, 1.0, 1.0);
         assert_eq!(dop, -(2f64.powi(-60)));
         assert_eq!(naive, 0.0);
+    }
+
+    #[test]
+    fn branch_free_steps_equal_next_up_and_next_down() {
+        let special = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            -f64::from_bits(1),
+            f64::MAX,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1.0,
+            -1.0,
+            1e300,
+            -3.5e-310,
+        ];
+        for x in special {
+            assert_eq!(next_up_lanes(x).to_bits(), x.next_up().to_bits(), "up {x:e}");
+            assert_eq!(next_down_lanes(x).to_bits(), x.next_down().to_bits(), "down {x:e}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn branch_free_offset_equals_offset_ray_origin(
+            p in proptest::array::uniform3(-1e6f64..1e6),
+            e in proptest::array::uniform3(0.0f64..1e-3),
+            n in proptest::array::uniform3(-1.0f64..1.0),
+            w in proptest::array::uniform3(-1.0f64..1.0),
+            zero in 0usize..8,
+        ) {
+            let (mut p, mut e, mut n) = (DVec3::from(p), DVec3::from(e), DVec3::from(n));
+            // Zero components: offsets of exactly 0 on some axes, and at the origin.
+            if zero & 1 != 0 { n.x = 0.0; }
+            if zero & 2 != 0 { e = DVec3::ZERO; }
+            if zero & 4 != 0 { p = DVec3::ZERO; }
+            let w = DVec3::from(w);
+            let (a, b) = (offset_ray_origin_lanes(p, e, n, w), offset_ray_origin(p, e, n, w));
+            proptest::prop_assert_eq!(a.to_array().map(f64::to_bits), b.to_array().map(f64::to_bits));
+        }
     }
 
     #[test]

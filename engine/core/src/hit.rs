@@ -45,3 +45,51 @@ pub struct SurfaceHit {
     /// Which mapping `uv` is for.
     pub uv_kind: UvKind,
 }
+
+/// [`SurfaceHit`]s of up to [`LANES`](crate::LANES) rays as a structure of arrays (x, y, z
+/// per vector), so that shading reads them in SIMD lanes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SurfaceLanes {
+    /// Hit points.
+    pub p: [[f64; crate::LANES]; 3],
+    /// Their error bounds.
+    pub p_error: [[f64; crate::LANES]; 3],
+    /// Geometric normals.
+    pub n: [[f64; crate::LANES]; 3],
+    /// Shading normals.
+    pub shading_n: [[f64; crate::LANES]; 3],
+    /// Surface parameters.
+    pub uv: [[f64; crate::LANES]; 2],
+    /// Which mapping `uv` is for.
+    pub uv_kind: [UvKind; crate::LANES],
+}
+
+impl SurfaceLanes {
+    /// Lane `l`'s surface.
+    #[inline]
+    #[must_use]
+    pub fn get(&self, l: usize) -> SurfaceHit {
+        let v = |a: &[[f64; crate::LANES]; 3]| DVec3::new(a[0][l], a[1][l], a[2][l]);
+        SurfaceHit {
+            p: v(&self.p),
+            p_error: v(&self.p_error),
+            n: v(&self.n),
+            shading_n: v(&self.shading_n),
+            uv: DVec2::new(self.uv[0][l], self.uv[1][l]),
+            uv_kind: self.uv_kind[l],
+        }
+    }
+
+    /// Sets lane `l` to `s`.
+    #[inline]
+    pub fn set(&mut self, l: usize, s: &SurfaceHit) {
+        for i in 0..3 {
+            self.p[i][l] = s.p[i];
+            self.p_error[i][l] = s.p_error[i];
+            self.n[i][l] = s.n[i];
+            self.shading_n[i][l] = s.shading_n[i];
+        }
+        (self.uv[0][l], self.uv[1][l]) = (s.uv.x, s.uv.y);
+        self.uv_kind[l] = s.uv_kind;
+    }
+}

@@ -26,10 +26,10 @@ pub mod texture;
 pub mod validate;
 
 pub use aabb::Aabb;
-pub use bundle::{DirBox, LANES, LaneMask, RayBundle, RayPacket};
+pub use bundle::{DirBox, LANES, LaneMask, Lanes3, RayBundle, RayPacket};
 pub use camera::{Camera, CameraBasis};
 pub use glam::{DVec2, DVec3};
-pub use hit::{ShapeHit, SurfaceHit, UvKind};
+pub use hit::{ShapeHit, SurfaceHit, SurfaceLanes, UvKind};
 pub use light::Light;
 pub use name::Name;
 pub use ray::Ray;

@@ -5,7 +5,7 @@
 //! ([`ShapeSet`]), never per primitive.
 
 use crate::bundle::{LANES, LaneMask, RayBundle, RayPacket};
-use crate::{Aabb, Ray, ShapeHit, SurfaceHit};
+use crate::{Aabb, Ray, ShapeHit, SurfaceHit, SurfaceLanes};
 
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
 /// defaults.
@@ -24,6 +24,30 @@ pub trait Shape: Send + Sync + 'static {
     /// asks for when no texture will read them. Override when the coordinates are costly.
     fn surface_geometry(&self, ray: &Ray, hit: &ShapeHit) -> SurfaceHit {
         self.surface(ray, hit)
+    }
+
+    /// [`Shape::surface`] (where `uv[l]`) or [`Shape::surface_geometry`] of every lane `l`
+    /// of a batched query's result with `lanes[l]` (hits on this shape), into lane `l` of
+    /// `out` (the others are left as they were). Override to compute the lanes in SIMD.
+    fn surface_lanes(
+        &self,
+        packet: &RayPacket,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        uv: &LaneMask,
+        out: &mut SurfaceLanes,
+    ) {
+        for l in 0..LANES {
+            if lanes[l] {
+                let (ray, hit) = (packet.ray(l), hits.hit(l));
+                let s = if uv[l] {
+                    self.surface(&ray, &hit)
+                } else {
+                    self.surface_geometry(&ray, &hit)
+                };
+                out.set(l, &s);
+            }
+        }
     }
 
     /// World-space bounds, or `None` for unbounded shapes (infinite planes), which stay outside
@@ -167,12 +191,13 @@ pub trait ShapeSet: Send + Sync {
         hits: &BundleHits,
         lanes: &LaneMask,
         uv: &LaneMask,
-        out: &mut [SurfaceHit; LANES],
+        out: &mut SurfaceLanes,
     ) {
         for l in 0..LANES {
             if lanes[l] {
-                let ray = packet.ray(l);
-                self.surface_to(hits.prim[l], &ray, &hits.hit(l), uv[l], &mut out[l]);
+                let mut s = SurfaceHit::default();
+                self.surface_to(hits.prim[l], &packet.ray(l), &hits.hit(l), uv[l], &mut s);
+                out.set(l, &s);
             }
         }
     }
@@ -505,20 +530,18 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         hits: &BundleHits,
         lanes: &LaneMask,
         uv: &LaneMask,
-        out: &mut [SurfaceHit; LANES],
+        out: &mut SurfaceLanes,
     ) {
-        // The ray and hit are built in registers: through the `dyn` call of `surface_to`
-        // they went through memory, written in pieces and read whole (a stall per lane).
-        for l in 0..LANES {
-            if lanes[l] {
-                let shape = &self.shapes[hits.prim[l] as usize];
-                let (ray, hit) = (packet.ray(l), hits.hit(l));
-                out[l] = if uv[l] {
-                    shape.surface(&ray, &hit)
-                } else {
-                    shape.surface_geometry(&ray, &hit)
-                };
+        // Primitive by primitive (a pixel's lanes mostly hit one).
+        let mut left = *lanes;
+        while let Some(first) = left.iter().position(|&x| x) {
+            let prim = hits.prim[first];
+            let mut these = [false; LANES];
+            for l in 0..LANES {
+                these[l] = left[l] & (hits.prim[l] == prim);
+                left[l] &= !these[l];
             }
+            self.shapes[prim as usize].surface_lanes(packet, hits, &these, uv, out);
         }
     }
     fn bounds(&self, prim: u32) -> Option<Aabb> {

@@ -3,7 +3,7 @@
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
     BundleHits, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet,
-    SurfaceHit, TraversalCost,
+    SurfaceHit, SurfaceLanes, TraversalCost,
 };
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.
@@ -593,7 +593,7 @@ impl SceneGeometry {
         hits: &BundleHits,
         lanes: &LaneMask,
         uv: &LaneMask,
-        out: &mut [SurfaceHit; LANES],
+        out: &mut SurfaceLanes,
     ) {
         let mut left = *lanes;
         while let Some(first) = left.iter().position(|&x| x) {

@@ -3,8 +3,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::check_point;
 use raystage_core::{
-    DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape, ShapeHit,
-    SurfaceHit, UvKind, Validate,
+    BundleHits, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
+    ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
 };
 use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
 use serde::{Deserialize, Serialize};
@@ -149,6 +149,61 @@ impl Shape for PlaneShape {
             uv: DVec2::new(p.dot(self.t1), p.dot(self.t2)),
             uv_kind: UvKind::Planar,
         }
+    }
+
+    /// [`PlaneShape::surface`] on every lane in SIMD.
+    fn surface_lanes(
+        &self,
+        packet: &RayPacket,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        uv: &LaneMask,
+        out: &mut SurfaceLanes,
+    ) {
+        let _ = uv; // the coordinates cost two dot products: always computed
+        plane_surface_simd(self, packet, hits, lanes, out);
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`plane_surface_lanes`] compiled for the widest SIMD the CPU has.
+    fn plane_surface_simd(
+        pl: &PlaneShape,
+        p: &RayPacket,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        out: &mut SurfaceLanes,
+    ) => plane_surface_lanes
+);
+
+/// [`PlaneShape::surface`] lane by lane (written where `lanes` is set).
+#[inline(always)]
+fn plane_surface_lanes(
+    pl: &PlaneShape,
+    p: &RayPacket,
+    hits: &BundleHits,
+    lanes: &LaneMask,
+    out: &mut SurfaceLanes,
+) {
+    let n = pl.n;
+    let point_err = gamma(4) * pl.point.abs();
+    for l in 0..LANES {
+        let origin = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
+        let td = DVec3::new(p.x[l], p.y[l], p.z[l]) * hits.t[l];
+        let point = origin + td;
+        let p_error = gamma(7) * (origin.abs() + td.abs()) + point_err;
+        let uv = [point.dot(pl.t1), point.dot(pl.t2)];
+        let k = lanes[l];
+        for i in 0..3 {
+            out.p[i][l] = if k { point[i] } else { out.p[i][l] };
+            out.p_error[i][l] = if k { p_error[i] } else { out.p_error[i][l] };
+            out.n[i][l] = if k { n[i] } else { out.n[i][l] };
+            out.shading_n[i][l] = if k { n[i] } else { out.shading_n[i][l] };
+        }
+        for i in 0..2 {
+            out.uv[i][l] = if k { uv[i] } else { out.uv[i][l] };
+        }
+        out.uv_kind[l] = if k { UvKind::Planar } else { out.uv_kind[l] };
     }
 }
 

@@ -4,8 +4,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
 use raystage_core::{
-    Aabb, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape, ShapeHit,
-    SurfaceHit, UvKind, Validate,
+    Aabb, BundleHits, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
+    ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
 };
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{
@@ -224,6 +224,27 @@ impl Shape for Sphere {
         }
     }
 
+    /// [`Sphere::surface_geometry`]'s operations on every lane in SIMD, then the angles of
+    /// the lanes whose texture reads them ([`spherical_uv`]).
+    fn surface_lanes(
+        &self,
+        packet: &RayPacket,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        uv: &LaneMask,
+        out: &mut SurfaceLanes,
+    ) {
+        sphere_surface_simd(self, packet, hits, lanes, out);
+        for l in 0..LANES {
+            if lanes[l] && uv[l] {
+                let n = DVec3::new(out.n[0][l], out.n[1][l], out.n[2][l]);
+                let a = spherical_uv(n);
+                (out.uv[0][l], out.uv[1][l]) = (a.x, a.y);
+                out.uv_kind[l] = UvKind::Spherical;
+            }
+        }
+    }
+
     fn bounds(&self) -> Option<Aabb> {
         let r = DVec3::splat(self.radius);
         Some(Aabb::from_corners(self.center - r, self.center + r))
@@ -428,6 +449,50 @@ fn intersect_packet_lanes(s: &Sphere, p: &RayPacket, t_max: f64, out: &mut LaneH
     }
     out.param = [DVec2::ZERO; LANES];
     out.sub = [0; LANES];
+}
+
+raystage_core::simd_dispatch!(
+    /// [`sphere_surface_lanes`] compiled for the widest SIMD the CPU has.
+    fn sphere_surface_simd(
+        s: &Sphere,
+        p: &RayPacket,
+        hits: &BundleHits,
+        lanes: &LaneMask,
+        out: &mut SurfaceLanes,
+    ) => sphere_surface_lanes
+);
+
+/// [`Sphere::surface_geometry`] lane by lane (written where `lanes` is set).
+#[inline(always)]
+fn sphere_surface_lanes(
+    s: &Sphere,
+    p: &RayPacket,
+    hits: &BundleHits,
+    lanes: &LaneMask,
+    out: &mut SurfaceLanes,
+) {
+    for l in 0..LANES {
+        let ray = Ray::new(
+            DVec3::new(p.ox[l], p.oy[l], p.oz[l]),
+            DVec3::new(p.x[l], p.y[l], p.z[l]),
+        );
+        let mut pl = ray.at(hits.t[l]) - s.center;
+        pl *= s.radius / pl.length();
+        let point = s.center + pl;
+        let p_error = gamma(5) * pl.abs() + gamma(2) * (s.center.abs() + pl.abs());
+        let n = pl / s.radius;
+        let k = lanes[l];
+        for i in 0..3 {
+            out.p[i][l] = if k { point[i] } else { out.p[i][l] };
+            out.p_error[i][l] = if k { p_error[i] } else { out.p_error[i][l] };
+            out.n[i][l] = if k { n[i] } else { out.n[i][l] };
+            out.shading_n[i][l] = if k { n[i] } else { out.shading_n[i][l] };
+        }
+        for i in 0..2 {
+            out.uv[i][l] = if k { 0.0 } else { out.uv[i][l] };
+        }
+        out.uv_kind[l] = if k { UvKind::None } else { out.uv_kind[l] };
+    }
 }
 
 /// Legacy sphere angles from the outward unit normal: `ax = atan2(n.y, n.x) / pi` in [0, 2),

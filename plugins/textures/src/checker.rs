@@ -1,7 +1,9 @@
 //! The legacy checker: 3-D parity on planes and other shapes, angular cells on spheres.
 
 use raystage_core::validate::{check_color, check_positive};
-use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
+use raystage_core::{
+    LANES, LaneMask, Lanes3, Rgb, SurfaceHit, SurfaceLanes, Texture, UvKind, Validate,
+};
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
     EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
@@ -78,6 +80,54 @@ impl Texture for Checker {
         };
         if flip { self.color } else { self.color2 }
     }
+
+    /// [`Checker::eval`]'s rules on every lane in SIMD (both rules, chosen by the lane's
+    /// mapping), written where `lanes` is set.
+    fn eval_lanes(&self, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
+        checker_simd(self, s, lanes, out);
+    }
+}
+
+/// [`odd`] without the integer cast (which does not vectorise): the saturating cast is odd
+/// for `x >= 2^63` (`i64::MAX`), even for NaN, `x <= -2^63` and every `|x| >= 2^53` (all even
+/// integers), and below that the parity of `trunc(x)`, read exactly from `trunc(x) / 2`.
+#[inline(always)]
+fn odd_lanes(x: f64) -> bool {
+    const TWO_53: f64 = 9_007_199_254_740_992.0;
+    const TWO_63: f64 = 9_223_372_036_854_775_808.0;
+    let half = x.trunc() * 0.5;
+    (x >= TWO_63) | ((x.abs() < TWO_53) & (half != half.trunc()))
+}
+
+raystage_core::simd_dispatch!(
+    /// [`checker_lanes`] compiled for the widest SIMD the CPU has.
+    fn checker_simd(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) => checker_lanes
+);
+
+/// [`Checker::parity_3d`] and [`Checker::parity_angular`] lane by lane, branch-free.
+#[inline(always)]
+fn checker_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
+    let odd = odd_lanes;
+    let scale = c.scale;
+    for l in 0..LANES {
+        let mut flip3 = false;
+        for axis in &s.p {
+            let p = axis[l];
+            flip3 ^= odd((p + 0.001) / scale);
+            flip3 ^= p < 0.001;
+        }
+        let (ax, ay) = (s.uv[0][l] * 2.0, s.uv[1][l]);
+        let flip_angular = odd((ax + 0.001) / scale) ^ odd((ay + 0.001) / scale);
+        let flip = if s.uv_kind[l] == UvKind::Spherical {
+            flip_angular
+        } else {
+            flip3
+        };
+        let col = if flip { c.color } else { c.color2 };
+        for (i, out) in out.iter_mut().enumerate() {
+            out[l] = if lanes[l] { col[i] } else { out[l] };
+        }
+    }
 }
 
 /// Registers `Checker` and the `gather-checker` stage.
@@ -111,6 +161,25 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn odd_without_the_cast_equals_odd() {
+        let mut xs = vec![
+            0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.999, -3.001,
+            f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MAX, -f64::MAX,
+            9_007_199_254_740_991.0, 9_007_199_254_740_992.0, -9_007_199_254_740_993.0,
+            9_223_372_036_854_775_808.0, -9_223_372_036_854_775_808.0, 4.6e18, -4.6e18,
+        ];
+        let mut x = 0.37f64;
+        for _ in 0..10_000 {
+            x = (x * 1.7 + 0.31) % 1000.0 - 500.0;
+            xs.push(x);
+            xs.push(x * 1e12);
+        }
+        for x in xs {
+            assert_eq!(odd_lanes(x), odd(x), "{x:e}");
+        }
+    }
     use raystage_core::DVec3;
 
     #[test]

@@ -16,6 +16,7 @@ use raystage_core::{
 };
 
 mod area_light;
+mod level_lanes;
 mod light_lanes;
 mod pixel_lanes;
 

@@ -5,12 +5,14 @@
 //! is put together from its levels exactly as the per-sample recursion adds them up.
 
 use raystage_core::sampler::PixelSampler;
-use raystage_core::{BundleHits, DVec3, LANES, LaneHits, RayBundle, RayPacket, Rgb, SurfaceHit};
-
-use super::{
-    LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleCursor, SampleOut, SampleState, Shader, lambert,
-    shadow_ray, sky_of, spawn,
+use raystage_core::{
+    BundleHits, DVec3, LANES, LaneHits, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
 };
+
+use super::level_lanes::{
+    LaneMaterials, ShadowLanes, add_light, level_colours, shadow_rays,
+};
+use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleCursor, SampleOut, SampleState, Shader};
 use crate::Counters;
 use crate::tables::Material;
 
@@ -22,7 +24,7 @@ pub(super) const MAX_LANE_LEVELS: u32 = 32;
 #[derive(Clone)]
 struct Level {
     /// The level's own colour: `texture * lighting` of a hit, the sky of a miss.
-    colour: [Rgb; LANES],
+    colour: Lanes3,
     /// `0.75 * reflection` where the lane's ray reflects on to the next level.
     weight: [f64; LANES],
 }
@@ -30,13 +32,11 @@ struct Level {
 /// Per-lane buffers of [`Shader::shade_lanes`], made once per tile: clearing them for every
 /// bundle filled the store buffer.
 pub(super) struct LaneScratch {
-    surf: [SurfaceHit; LANES],
+    surf: SurfaceLanes,
     /// Own colour and lighting of the lanes that have them (read only there).
-    own: [Rgb; LANES],
-    light: [Rgb; LANES],
-    shadow: RayPacket,
-    dot: [f64; LANES],
-    to_light: [DVec3; LANES],
+    own: Lanes3,
+    light: Lanes3,
+    shadow: ShadowLanes,
     /// The current level's rays and their hits.
     rays: RayPacket,
     hits: BundleHits,
@@ -47,12 +47,10 @@ pub(super) struct LaneScratch {
 impl LaneScratch {
     pub(super) fn new() -> Self {
         Self {
-            surf: [SurfaceHit::default(); LANES],
-            own: [Rgb::ZERO; LANES],
-            light: [Rgb::ZERO; LANES],
-            shadow: RayPacket::new(0),
-            dot: [0.0; LANES],
-            to_light: [DVec3::ZERO; LANES],
+            surf: SurfaceLanes::default(),
+            own: [[0.0; LANES]; 3],
+            light: [[0.0; LANES]; 3],
+            shadow: ShadowLanes::new(),
             rays: RayPacket::new(0),
             hits: BundleHits::default(),
             lane_hits: LaneHits::default(),
@@ -100,7 +98,7 @@ impl Shader<'_> {
         let levels = if in_lanes { recursion as usize + 1 } else { 1 };
         if scratch.levels.len() < levels {
             let zero = Level {
-                colour: [Rgb::ZERO; LANES],
+                colour: [[0.0; LANES]; 3],
                 weight: [0.0; LANES],
             };
             scratch.levels.resize(levels, zero);
@@ -115,15 +113,39 @@ impl Shader<'_> {
         let mut deepest = [0u32; LANES];
         // Light samples of each sample (for the capture's per-pixel count).
         let mut taken = [0u64; LANES];
-        // The primary level's materials and lighting, for the per-sample bounces.
+        // The primary level's materials, lighting and directions, for the per-sample bounces.
         let mut primary: [Option<&Material>; LANES] = [None; LANES];
         let mut primary_light = [Rgb::ZERO; LANES];
         let mut primary_dirs = [DVec3::ZERO; LANES];
         let mut level = 0usize;
         loop {
+            let (mats, m) = self.level_materials(&alive, level, in_lanes, scratch);
             let mut lit = [false; LANES];
-            let mat = self.level_surfaces(&alive, &mut lit, counters, scratch);
+            for l in 0..LANES {
+                lit[l] = m.own[l] & !m.unlit[l];
+                if alive[l] {
+                    last[l] = level;
+                }
+                if m.hit[l] {
+                    deepest[l] = level as u32;
+                    if lit[l] {
+                        taken[l] += self.lights.len() as u64;
+                    }
+                }
+            }
+            self.level_own_colours(&mats, &m, counters, scratch);
             self.level_lighting(&lit, counters, scratch);
+            if level == 0 {
+                for l in 0..n {
+                    primary[l] = mats[l];
+                    primary_light[l] = DVec3::new(
+                        scratch.light[0][l],
+                        scratch.light[1][l],
+                        scratch.light[2][l],
+                    );
+                    primary_dirs[l] = scratch.rays.dir(l);
+                }
+            }
             let LaneScratch {
                 surf,
                 own,
@@ -132,51 +154,20 @@ impl Shader<'_> {
                 levels: store,
                 ..
             } = scratch;
-            let mut reflects = [false; LANES];
-            for l in 0..n {
-                if !alive[l] {
-                    continue;
-                }
-                last[l] = level;
-                let d = rays.dir(l);
-                let Some(m) = mat[l] else {
-                    store[level].colour[l] = sky_of(d);
-                    continue;
-                };
-                deepest[l] = level as u32;
-                if lit[l] {
-                    taken[l] += self.lights.len() as u64;
-                }
-                let mut col = Rgb::ZERO;
-                if m.surface.reflection < 1.0 {
-                    let lt = if m.surface.unlit { Rgb::ONE } else { light[l] };
-                    col = own[l] * lt;
-                }
-                store[level].colour[l] = col;
-                if level == 0 {
-                    (primary[l], primary_light[l], primary_dirs[l]) = (Some(m), light[l], d);
-                }
-                if in_lanes && (level as u32) < recursion && m.surface.reflection > 0.0 {
-                    let s = &surf[l];
-                    let r = d - 2.0 * d.dot(s.n) * s.n;
-                    // In place: lane `l`'s ray at this level is needed no more.
-                    rays.set_ray(l, &spawn(s, r));
-                    store[level].weight[l] = m.surface.reflection * 0.75;
-                    reflects[l] = true;
-                    counters.reflection_rays += 1;
-                }
-            }
-            if !in_lanes || !raystage_core::bundle::any_set(&reflects) {
+            let Level { colour, weight } = &mut store[level];
+            level_colours(&m, surf, own, light, rays, colour, weight);
+            if !raystage_core::bundle::any_set(&m.reflects) {
                 break;
             }
+            counters.reflection_rays += m.reflects.iter().filter(|&&r| r).count() as u64;
             self.geometry.closest_packet(
                 &scratch.rays,
                 f64::INFINITY,
-                &reflects,
+                &m.reflects,
                 &mut scratch.hits,
                 &mut scratch.lane_hits,
             );
-            alive = reflects;
+            alive = m.reflects;
             level += 1;
         }
         // Each sample in order: its levels put together from the deepest up (the per-sample
@@ -184,25 +175,27 @@ impl Shader<'_> {
         for l in 0..n {
             let c = out.slot();
             let (i, s) = cursor.next();
+            let at = |k: usize| {
+                let c = &scratch.levels[k].colour;
+                Rgb::new(c[0][l], c[1][l], c[2][l])
+            };
             let Some(m) = primary[l] else {
                 // The sky needs no sample state.
-                *c = scratch.levels[0].colour[l];
+                *c = at(0);
                 out.finish(0, None, 0, counters);
                 continue;
             };
-            let direct = (want_direct && s == 0).then(|| {
+            let direct = (want_direct && s == 0 && m.surface.reflection < 1.0).then(|| {
                 if m.surface.unlit {
                     Rgb::ONE
                 } else {
                     primary_light[l]
                 }
             });
-            let direct = direct.filter(|_| m.surface.reflection < 1.0);
             if in_lanes {
-                let mut col = scratch.levels[last[l]].colour[l];
+                let mut col = at(last[l]);
                 for k in (0..last[l]).rev() {
-                    let level = &scratch.levels[k];
-                    col = level.colour[l] + col * level.weight[l];
+                    col = at(k) + col * scratch.levels[k].weight[l];
                 }
                 *c = col;
                 out.finish(deepest[l], direct, taken[l], counters);
@@ -218,63 +211,91 @@ impl Shader<'_> {
                 want_direct: false,
                 rays_left: RAY_BUDGET,
             };
-            let col = scratch.levels[0].colour[l];
-            *c = self.secondary(
-                primary_dirs[l],
-                &scratch.surf[l],
-                m,
-                recursion,
-                col,
-                &mut st,
-            );
+            let surf = scratch.surf.get(l);
+            *c = self.secondary(primary_dirs[l], &surf, m, recursion, at(0), &mut st);
             let deepest = st.deepest;
             let bounces = counters.light_samples - before;
             out.finish(deepest, direct, taken[l] + bounces, counters);
         }
     }
 
-    /// The surfaces of the `alive` lanes' hits at the current level, their own colours, and
-    /// which need lighting (`lit`); returns each lane's material (`None`: a miss).
-    fn level_surfaces(
+    /// The materials of the `alive` lanes' hits at `level`, what the colour loop needs of
+    /// them, and their surfaces (texture coordinates where the texture reads them).
+    fn level_materials(
         &self,
-        alive: &[bool; LANES],
-        lit: &mut [bool; LANES],
-        counters: &mut Counters,
+        alive: &LaneMask,
+        level: usize,
+        in_lanes: bool,
         scratch: &mut LaneScratch,
-    ) -> [Option<&Material>; LANES] {
-        let mut mat: [Option<&Material>; LANES] = [None; LANES];
+    ) -> ([Option<&Material>; LANES], LaneMaterials) {
+        let mut mats: [Option<&Material>; LANES] = [None; LANES];
+        let mut m = LaneMaterials {
+            hit: [false; LANES],
+            own: [false; LANES],
+            unlit: [false; LANES],
+            reflects: [false; LANES],
+            reflection: [0.0; LANES],
+        };
         let mut uv = [false; LANES];
-        let mut found = [false; LANES];
+        let bounce = in_lanes && (level as u32) < self.settings.recursion;
         let hits = &scratch.hits;
         for l in 0..LANES {
-            found[l] = alive[l] & hits.found[l];
-            if found[l] {
-                let m = &self.shading.materials[hits.object[l] as usize];
-                uv[l] = m.texture.is_some();
-                mat[l] = Some(m);
+            m.hit[l] = alive[l] & hits.found[l];
+            if m.hit[l] {
+                let mat = &self.shading.materials[hits.object[l] as usize];
+                let surface = &mat.surface;
+                uv[l] = mat.texture.is_some();
+                m.own[l] = surface.reflection < 1.0;
+                m.unlit[l] = surface.unlit;
+                m.reflection[l] = surface.reflection;
+                m.reflects[l] = bounce && surface.reflection > 0.0;
+                mats[l] = Some(mat);
             }
         }
         self.geometry
-            .surface_packet(&scratch.rays, hits, &found, &uv, &mut scratch.surf);
+            .surface_packet(&scratch.rays, hits, &m.hit, &uv, &mut scratch.surf);
+        (mats, m)
+    }
+
+    /// The own colours of the lanes that show them: their texture's (one call per texture
+    /// the lanes use, [`Texture::eval_lanes`]), else their constant colour.
+    fn level_own_colours(
+        &self,
+        mats: &[Option<&Material>; LANES],
+        m: &LaneMaterials,
+        counters: &mut Counters,
+        scratch: &mut LaneScratch,
+    ) {
+        let mut textured = [false; LANES];
         for l in 0..LANES {
-            if let Some(m) = mat[l]
-                && m.surface.reflection < 1.0
+            if let Some(mat) = mats[l]
+                && m.own[l]
             {
-                scratch.own[l] = self.own_colour(m, &scratch.surf[l], counters);
-                lit[l] = !m.surface.unlit;
+                match mat.texture {
+                    None => {
+                        let c = mat.color;
+                        (scratch.own[0][l], scratch.own[1][l], scratch.own[2][l]) = (c.x, c.y, c.z);
+                    }
+                    Some(_) => textured[l] = true,
+                }
             }
         }
-        mat
+        while let Some(first) = textured.iter().position(|&x| x) {
+            let t = mats[first].and_then(|mat| mat.texture);
+            let mut these = [false; LANES];
+            for l in 0..LANES {
+                these[l] = textured[l] && mats[l].and_then(|mat| mat.texture) == t;
+                textured[l] &= !these[l];
+            }
+            counters.texture_lookups += these.iter().filter(|&&x| x).count() as u64;
+            let t = t.expect("textured lanes have a texture") as usize;
+            self.shading.textures[t].eval_lanes(&scratch.surf, &these, &mut scratch.own);
+        }
     }
 
     /// The lighting of the `lit` lanes into `scratch.light`: [`Shader::light_sample`]'s
     /// values light by light, each light's shadow rays tested as one packet.
-    fn level_lighting(
-        &self,
-        lit: &[bool; LANES],
-        counters: &mut Counters,
-        scratch: &mut LaneScratch,
-    ) {
+    fn level_lighting(&self, lit: &LaneMask, counters: &mut Counters, scratch: &mut LaneScratch) {
         if !raystage_core::bundle::any_set(lit) {
             return;
         }
@@ -282,44 +303,26 @@ impl Shader<'_> {
             surf,
             light,
             shadow,
-            dot,
-            to_light,
             rays,
             ..
         } = scratch;
+        let ambient = self.settings.ambient;
         for l in 0..LANES {
-            if lit[l] {
-                light[l] = self.settings.ambient;
+            for (c, light) in light.iter_mut().enumerate() {
+                if lit[l] {
+                    light[l] = ambient[c];
+                }
             }
         }
-        // Lanes that cast nothing keep stale rays: they are inactive.
-        shadow.reset(LANES);
+        let lit_count = lit.iter().filter(|&&x| x).count() as u64;
         for li in self.lights {
-            let mut cast = [false; LANES];
-            for l in 0..LANES {
-                if !lit[l] {
-                    continue;
-                }
-                counters.light_samples += 1;
-                let ray;
-                (to_light[l], dot[l], ray) = shadow_ray(&surf[l], rays.dir(l), li.position);
-                if let Some(ray) = ray {
-                    shadow.set_ray(l, &ray);
-                    cast[l] = true;
-                    counters.shadow_rays += 1;
-                }
-            }
-            let blocked = self.geometry.occluded_packet(shadow, SHADOW_T_MAX, &cast);
-            for l in 0..LANES {
-                if lit[l] {
-                    let v = if cast[l] && !blocked[l] {
-                        lambert(dot[l], to_light[l])
-                    } else {
-                        0.0
-                    };
-                    light[l] += li.color * li.intensity * v;
-                }
-            }
+            shadow_rays(surf, rays, lit, li.position, shadow);
+            counters.light_samples += lit_count;
+            counters.shadow_rays += shadow.cast.iter().filter(|&&x| x).count() as u64;
+            let blocked = self
+                .geometry
+                .occluded_packet(&shadow.packet, SHADOW_T_MAX, &shadow.cast);
+            add_light(shadow, &blocked, lit, li.color * li.intensity, light);
         }
     }
 }

@@ -1,0 +1,185 @@
+//! The SIMD lane loops of one shading level of the lane path ([`super::pixel_lanes`]): the
+//! shadow rays toward a point light, the Lambert sums, and each lane's colour and reflected
+//! ray. Each does [`Shader::light_sample`](super::Shader)'s, [`super::shadow_ray`]'s and
+//! [`Shader::secondary`](super::Shader)'s IEEE operations in their order, branch-free, so the
+//! lanes equal the per-sample path bit for bit.
+
+use raystage_core::float::offset_ray_origin_lanes;
+use raystage_core::{DVec3, LANES, LaneMask, Lanes3, RayPacket, Rgb, SurfaceLanes};
+
+
+/// The shadow rays of one level's hits toward one point light.
+pub(super) struct ShadowLanes {
+    /// The rays (lanes not in `cast` hold filler).
+    pub(super) packet: RayPacket,
+    /// Lanes that cast a ray (lit, and the light on the viewer's side).
+    pub(super) cast: LaneMask,
+    /// `shading_n . to_light`.
+    pub(super) dot: [f64; LANES],
+    /// `light - p`.
+    pub(super) to_light: Lanes3,
+}
+
+impl ShadowLanes {
+    pub(super) fn new() -> Self {
+        Self {
+            packet: RayPacket::new(LANES),
+            cast: [false; LANES],
+            dot: [0.0; LANES],
+            to_light: [[0.0; LANES]; 3],
+        }
+    }
+}
+
+#[inline(always)]
+fn v(a: &Lanes3, l: usize) -> DVec3 {
+    DVec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+raystage_core::simd_dispatch!(
+    /// [`shadow_rays_lanes`] compiled for the widest SIMD the CPU has.
+    pub(super) fn shadow_rays(
+        s: &SurfaceLanes,
+        rays: &RayPacket,
+        lit: &LaneMask,
+        target: DVec3,
+        out: &mut ShadowLanes,
+    ) => shadow_rays_lanes
+);
+
+/// [`super::shadow_ray`] on every lane: the rays from the `lit` hits `s` (seen along the
+/// rays' directions) to `target`.
+#[inline(always)]
+fn shadow_rays_lanes(
+    s: &SurfaceLanes,
+    rays: &RayPacket,
+    lit: &LaneMask,
+    target: DVec3,
+    out: &mut ShadowLanes,
+) {
+    for l in 0..LANES {
+        let (p, n) = (v(&s.p, l), v(&s.n, l));
+        let d = DVec3::new(rays.x[l], rays.y[l], rays.z[l]);
+        let to_light = target - p;
+        let dot = v(&s.shading_n, l).dot(to_light);
+        out.cast[l] = lit[l] & ((dot < 0.0) != (n.dot(d) < 0.0));
+        out.dot[l] = dot;
+        (out.to_light[0][l], out.to_light[1][l], out.to_light[2][l]) =
+            (to_light.x, to_light.y, to_light.z);
+        let origin = offset_ray_origin_lanes(p, v(&s.p_error, l), n, to_light);
+        let dir = target - origin;
+        let pk = &mut out.packet;
+        (pk.ox[l], pk.oy[l], pk.oz[l]) = (origin.x, origin.y, origin.z);
+        (pk.x[l], pk.y[l], pk.z[l]) = (dir.x, dir.y, dir.z);
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`add_light_lanes`] compiled for the widest SIMD the CPU has.
+    pub(super) fn add_light(
+        sh: &ShadowLanes,
+        blocked: &LaneMask,
+        lit: &LaneMask,
+        colour: DVec3,
+        light: &mut Lanes3,
+    ) => add_light_lanes
+);
+
+/// `light += colour * lambert` on the `lit` lanes, Lambert 0 where no ray was cast or it was
+/// blocked ([`super::lambert`]); `colour` is the light's colour times its intensity.
+#[inline(always)]
+fn add_light_lanes(
+    sh: &ShadowLanes,
+    blocked: &LaneMask,
+    lit: &LaneMask,
+    colour: DVec3,
+    light: &mut Lanes3,
+) {
+    for l in 0..LANES {
+        let len = v(&sh.to_light, l).length();
+        let lambert = if len > 0.0 && len.is_finite() {
+            (sh.dot[l] / len).abs()
+        } else {
+            0.0
+        };
+        let val = if sh.cast[l] & !blocked[l] {
+            lambert
+        } else {
+            0.0
+        };
+        let add = colour * val;
+        for (c, light) in light.iter_mut().enumerate() {
+            light[l] = if lit[l] { light[l] + add[c] } else { light[l] };
+        }
+    }
+}
+
+/// What the colour loop needs of each lane's material.
+pub(super) struct LaneMaterials {
+    /// The lane's ray hit something (at this level).
+    pub(super) hit: LaneMask,
+    /// `reflection < 1`: the surface shows its own colour.
+    pub(super) own: LaneMask,
+    /// Unlit: lighting 1.
+    pub(super) unlit: LaneMask,
+    /// The lane's ray reflects on to the next level.
+    pub(super) reflects: LaneMask,
+    /// Reflection coefficient.
+    pub(super) reflection: [f64; LANES],
+}
+
+raystage_core::simd_dispatch!(
+    /// [`level_colours_lanes`] compiled for the widest SIMD the CPU has.
+    pub(super) fn level_colours(
+        m: &LaneMaterials,
+        s: &SurfaceLanes,
+        own: &Lanes3,
+        light: &Lanes3,
+        rays: &mut RayPacket,
+        colour: &mut Lanes3,
+        weight: &mut [f64; LANES],
+    ) => level_colours_lanes
+);
+
+/// Each lane's colour at this level, `own * lighting` of a hit (0 where it only reflects),
+/// the sky `(1 - d.z, 1 - d.z, 1)` of a miss; and for lanes in `m.reflects`, the reflected
+/// ray (written over the lane's ray) and its weight `0.75 * reflection`.
+#[inline(always)]
+fn level_colours_lanes(
+    m: &LaneMaterials,
+    s: &SurfaceLanes,
+    own: &Lanes3,
+    light: &Lanes3,
+    rays: &mut RayPacket,
+    colour: &mut Lanes3,
+    weight: &mut [f64; LANES],
+) {
+    for l in 0..LANES {
+        let d = DVec3::new(rays.x[l], rays.y[l], rays.z[l]);
+        let lt = if m.unlit[l] { Rgb::ONE } else { v(light, l) };
+        let lit_col = v(own, l) * lt;
+        let hit_col = if m.own[l] { lit_col } else { Rgb::ZERO };
+        let g = 1.0 - d.z;
+        let sky = Rgb::new(g, g, 1.0);
+        let col = if m.hit[l] { hit_col } else { sky };
+        (colour[0][l], colour[1][l], colour[2][l]) = (col.x, col.y, col.z);
+        weight[l] = m.reflection[l] * 0.75;
+    }
+    if !raystage_core::bundle::any_set(&m.reflects) {
+        return;
+    }
+    for l in 0..LANES {
+        // The reflection (`Shader::secondary`), computed on every lane, kept on some.
+        let d = DVec3::new(rays.x[l], rays.y[l], rays.z[l]);
+        let n = v(&s.n, l);
+        let r = d - 2.0 * d.dot(n) * n;
+        let o = offset_ray_origin_lanes(v(&s.p, l), v(&s.p_error, l), n, r);
+        let k = m.reflects[l];
+        rays.ox[l] = if k { o.x } else { rays.ox[l] };
+        rays.oy[l] = if k { o.y } else { rays.oy[l] };
+        rays.oz[l] = if k { o.z } else { rays.oz[l] };
+        rays.x[l] = if k { r.x } else { rays.x[l] };
+        rays.y[l] = if k { r.y } else { rays.y[l] };
+        rays.z[l] = if k { r.z } else { rays.z[l] };
+    }
+}
