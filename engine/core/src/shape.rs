@@ -538,8 +538,9 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
             let prim = hits.prim[first];
             let mut these = [false; LANES];
             for l in 0..LANES {
-                these[l] = left[l] & (hits.prim[l] == prim);
-                left[l] &= !these[l];
+                let same = hits.prim[l] == prim;
+                these[l] = left[l] & same;
+                left[l] &= !same;
             }
             self.shapes[prim as usize].surface_lanes(packet, hits, &these, uv, out);
         }

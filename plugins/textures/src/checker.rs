@@ -104,11 +104,58 @@ raystage_core::simd_dispatch!(
     fn checker_simd(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) => checker_lanes
 );
 
-/// [`Checker::parity_3d`] and [`Checker::parity_angular`] lane by lane, branch-free.
+/// [`Checker::parity_3d`] lane by lane, branch-free.
+#[inline(always)]
+fn checker_3d_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
+    for l in 0..LANES {
+        let mut flip = false;
+        for axis in &s.p {
+            let p = axis[l];
+            flip ^= odd_lanes((p + 0.001) / c.scale);
+            flip ^= p < 0.001;
+        }
+        let col = if flip { c.color } else { c.color2 };
+        for (i, out) in out.iter_mut().enumerate() {
+            out[l] = if lanes[l] { col[i] } else { out[l] };
+        }
+    }
+}
+
+/// [`Checker::parity_angular`] lane by lane, branch-free.
+#[inline(always)]
+fn checker_angular_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
+    for l in 0..LANES {
+        let (ax, ay) = (s.uv[0][l] * 2.0, s.uv[1][l]);
+        let flip = odd_lanes((ax + 0.001) / c.scale) ^ odd_lanes((ay + 0.001) / c.scale);
+        let col = if flip { c.color } else { c.color2 };
+        for (i, out) in out.iter_mut().enumerate() {
+            out[l] = if lanes[l] { col[i] } else { out[l] };
+        }
+    }
+}
+
+/// [`Checker::parity_3d`] and [`Checker::parity_angular`] lane by lane, branch-free, each
+/// lane taking its mapping's rule.
 #[inline(always)]
 fn checker_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
     let odd = odd_lanes;
     let scale = c.scale;
+    // Most calls are all one mapping: the other rule is then not computed.
+    let mut spherical = [false; LANES];
+    for l in 0..LANES {
+        spherical[l] = lanes[l] & (s.uv_kind[l] == UvKind::Spherical);
+    }
+    let any_spherical = raystage_core::bundle::any_set(&spherical);
+    let mut other = [false; LANES];
+    for l in 0..LANES {
+        other[l] = lanes[l] & !spherical[l];
+    }
+    if !raystage_core::bundle::any_set(&other) {
+        return checker_angular_lanes(c, s, lanes, out);
+    }
+    if !any_spherical {
+        return checker_3d_lanes(c, s, lanes, out);
+    }
     for l in 0..LANES {
         let mut flip3 = false;
         for axis in &s.p {

@@ -253,6 +253,14 @@ struct SampleCursor {
 }
 
 impl SampleCursor {
+    /// Moves past `n` samples.
+    #[inline]
+    fn skip(&mut self, n: usize) {
+        let k = self.s as usize + n;
+        let spp = self.spp as usize;
+        (self.i, self.s) = (self.i + k / spp, (k % spp) as u32);
+    }
+
     /// The next sample's pixel (in the tile) and local sample index.
     #[inline]
     fn next(&mut self) -> (usize, u32) {
@@ -287,6 +295,27 @@ impl SampleOut<'_> {
     fn slot(&mut self) -> &mut Rgb {
         self.samples.push(Rgb::ZERO);
         self.samples.last_mut().expect("just pushed")
+    }
+
+    /// Whether the capture's per-pixel records are kept (then samples go one by one through
+    /// [`SampleOut::finish`]).
+    #[inline]
+    fn capturing(&self) -> bool {
+        self.capture.is_some()
+    }
+
+    /// The next `n` samples' colours from lanes (outside capture mode): [`SampleOut::slot`]
+    /// and [`SampleOut::finish`] for each, without their per-sample records.
+    #[inline]
+    fn push_lanes(&mut self, col: &raystage_core::Lanes3, n: usize, counters: &mut Counters) {
+        debug_assert!(!self.capturing());
+        for l in 0..n {
+            let c = Rgb::new(col[0][l], col[1][l], col[2][l]);
+            let ok = c.is_finite();
+            counters.nonfinite_dropped += u64::from(!ok);
+            self.samples.push(if ok { c } else { Rgb::ZERO });
+            self.valid.push(ok);
+        }
     }
 
     /// Finishes the sample just written into [`SampleOut::slot`], which took `light_samples`

@@ -59,6 +59,25 @@ impl LaneScratch {
     }
 }
 
+/// Lane `l`'s colour `c_0 + w_0 (c_1 + w_1 (... c_last))` over its levels `0..=last[l]`,
+/// innermost first, as the recursion adds them up.
+fn combine_levels(levels: &[Level], last: &[usize; LANES], col: &mut Lanes3) {
+    for (k, level) in levels.iter().enumerate().rev() {
+        for l in 0..LANES {
+            for (c, col) in col.iter_mut().enumerate() {
+                let here = level.colour[c][l];
+                col[l] = if k == last[l] {
+                    here
+                } else if k < last[l] {
+                    here + col[l] * level.weight[l]
+                } else {
+                    col[l]
+                };
+            }
+        }
+    }
+}
+
 impl Shader<'_> {
     /// Whether every light is lit by one shadow ray to its centre (no soft shadows, not
     /// forced): lighting then draws no random numbers, so a pixel's primary hits can be lit
@@ -170,8 +189,18 @@ impl Shader<'_> {
             alive = m.reflects;
             level += 1;
         }
-        // Each sample in order: its levels put together from the deepest up (the per-sample
-        // recursion's `col += cast(reflected) * weight`), or its bounces sample by sample.
+        // Each sample's levels put together from the deepest up (the per-sample recursion's
+        // `col += cast(reflected) * weight`), lane by lane.
+        let mut col = [[0.0; LANES]; 3];
+        if in_lanes {
+            combine_levels(&scratch.levels[..=level], &last, &mut col);
+            if !out.capturing() {
+                out.push_lanes(&col, n, counters);
+                cursor.skip(n);
+                return;
+            }
+        }
+        // Sample by sample in order: with their capture records, or their bounces one by one.
         for l in 0..n {
             let c = out.slot();
             let (i, s) = cursor.next();
@@ -193,11 +222,7 @@ impl Shader<'_> {
                 }
             });
             if in_lanes {
-                let mut col = at(last[l]);
-                for k in (0..last[l]).rev() {
-                    col = at(k) + col * scratch.levels[k].weight[l];
-                }
-                *c = col;
+                *c = Rgb::new(col[0][l], col[1][l], col[2][l]);
                 out.finish(deepest[l], direct, taken[l], counters);
                 continue;
             }
