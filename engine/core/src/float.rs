@@ -153,8 +153,16 @@ mod tests {
             -3.5e-310,
         ];
         for x in special {
-            assert_eq!(next_up_lanes(x).to_bits(), x.next_up().to_bits(), "up {x:e}");
-            assert_eq!(next_down_lanes(x).to_bits(), x.next_down().to_bits(), "down {x:e}");
+            assert_eq!(
+                next_up_lanes(x).to_bits(),
+                x.next_up().to_bits(),
+                "up {x:e}"
+            );
+            assert_eq!(
+                next_down_lanes(x).to_bits(),
+                x.next_down().to_bits(),
+                "down {x:e}"
+            );
         }
     }
 

@@ -290,12 +290,33 @@ crate::simd_dispatch!(
 /// [`PixelSampler::sampler`] counts them).
 #[inline(always)]
 fn independent_camera_lanes(key: u64, index: u32, u: &mut [f64; LANES], v: &mut [f64; LANES]) {
+    // The sample's share of the key depends on the index alone: from a table for the first
+    // indices (every pixel of a render uses the same ones).
+    if let Some(mixes) = SAMPLE_MIXES.get(index as usize..index as usize + LANES) {
+        for l in 0..LANES {
+            let stream = SampleStream::from_keys(key, mixes[l]);
+            u[l] = stream.value_at(0);
+            v[l] = stream.value_at(1);
+        }
+        return;
+    }
     for l in 0..LANES {
         let stream = SampleStream::from_pixel_key(key, index.wrapping_add(l as u32));
         u[l] = stream.value_at(0);
         v[l] = stream.value_at(1);
     }
 }
+
+/// [`SampleStream::sample_mix`] of sample indices `0..256`, computed at compile time.
+static SAMPLE_MIXES: [u64; 256] = {
+    let mut t = [0; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = SampleStream::sample_mix(i as u32);
+        i += 1;
+    }
+    t
+};
 
 /// The numbers of one (pixel, sample): draw them with [`Sampler::next_2d`] and
 /// [`Sampler::next_3d`].

@@ -41,14 +41,27 @@ impl SampleStream {
     #[inline(always)]
     #[must_use]
     pub fn from_pixel_key(pixel_key: u64, sample: u32) -> Self {
-        let key = pixel_key
-            ^ mix64(
-                (sample as u64)
-                    .wrapping_mul(0xd1b5_4a32_d192_ed03)
-                    .wrapping_add(1),
-            );
+        Self::from_keys(pixel_key, Self::sample_mix(sample))
+    }
+
+    /// The part of the key that depends on the sample index alone (the same for every
+    /// pixel, so it can be tabulated).
+    #[inline(always)]
+    #[must_use]
+    pub const fn sample_mix(sample: u32) -> u64 {
+        mix64(
+            (sample as u64)
+                .wrapping_mul(0xd1b5_4a32_d192_ed03)
+                .wrapping_add(1),
+        )
+    }
+
+    /// `from_pixel_key(pixel_key, sample)` from `sample_mix(sample)`.
+    #[inline(always)]
+    #[must_use]
+    pub fn from_keys(pixel_key: u64, sample_mix: u64) -> Self {
         Self {
-            key: mix64(key),
+            key: mix64(pixel_key ^ sample_mix),
             dim: 0,
         }
     }

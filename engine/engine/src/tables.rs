@@ -16,6 +16,75 @@ pub struct Material {
     pub color: Rgb,
 }
 
+/// The material values the lane path reads, one column per value indexed by object id, so
+/// that lanes gather them branch-free (never empty: a scene without objects gets one unused
+/// row, so gathers need no bounds case).
+#[derive(Clone, Debug, Default)]
+pub struct MaterialColumns {
+    /// Reflection coefficient.
+    pub reflection: Vec<f64>,
+    /// [`MaterialColumns::OWN`], [`MaterialColumns::UNLIT`] and [`MaterialColumns::TEXTURED`].
+    pub flags: Vec<u32>,
+    /// Texture slot ([`MaterialColumns::NO_TEXTURE`] for a constant colour).
+    pub texture: Vec<u32>,
+    /// Constant colour, by channel.
+    pub color: [Vec<f64>; 3],
+}
+
+impl MaterialColumns {
+    /// The surface shows its own colour (`reflection < 1`).
+    pub const OWN: u32 = 1;
+    /// Unlit: lighting 1.
+    pub const UNLIT: u32 = 2;
+    /// The colour is a texture's.
+    pub const TEXTURED: u32 = 4;
+    /// `texture` of constant-colour materials.
+    pub const NO_TEXTURE: u32 = u32::MAX;
+
+    /// The columns of `materials`.
+    #[must_use]
+    pub fn new(materials: &[Material]) -> Self {
+        let mut c = Self::default();
+        let unused = [Material::default()];
+        let rows = if materials.is_empty() {
+            &unused[..]
+        } else {
+            materials
+        };
+        for m in rows {
+            c.reflection.push(m.surface.reflection);
+            let mut f = 0;
+            if m.surface.reflection < 1.0 {
+                f |= Self::OWN;
+            }
+            if m.surface.unlit {
+                f |= Self::UNLIT;
+            }
+            if m.texture.is_some() {
+                f |= Self::TEXTURED;
+            }
+            c.flags.push(f);
+            c.texture.push(m.texture.unwrap_or(Self::NO_TEXTURE));
+            for (i, col) in c.color.iter_mut().enumerate() {
+                col.push(m.color[i]);
+            }
+        }
+        c
+    }
+
+    /// Rows (at least one).
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.flags.len()
+    }
+
+    /// Never: see the type's docs.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.flags.is_empty()
+    }
+}
+
 impl Default for Material {
     fn default() -> Self {
         Self {

@@ -12,6 +12,8 @@ pub struct Shading {
     pub materials: Vec<Material>,
     /// Texture slots.
     pub textures: Vec<Box<dyn raystage_core::Texture>>,
+    /// `materials` by column, for the lane path.
+    pub columns: crate::tables::MaterialColumns,
 }
 
 /// The stage.
@@ -61,6 +63,7 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
     let textures = std::mem::take(&mut tables.textures);
     cx.resources.insert(SceneGeometry::new(sets));
     cx.resources.insert(Shading {
+        columns: crate::tables::MaterialColumns::new(&materials),
         materials,
         textures,
     });

@@ -5,8 +5,9 @@
 //! lanes equal the per-sample path bit for bit.
 
 use raystage_core::float::offset_ray_origin_lanes;
-use raystage_core::{DVec3, LANES, LaneMask, Lanes3, RayPacket, Rgb, SurfaceLanes};
 
+use crate::tables::MaterialColumns;
+use raystage_core::{BundleHits, DVec3, LANES, LaneMask, Lanes3, RayPacket, Rgb, SurfaceLanes};
 
 /// The shadow rays of one level's hits toward one point light.
 pub(super) struct ShadowLanes {
@@ -126,6 +127,65 @@ pub(super) struct LaneMaterials {
     pub(super) reflects: LaneMask,
     /// Reflection coefficient.
     pub(super) reflection: [f64; LANES],
+    /// The own colour is a texture's (lanes in `own` only).
+    pub(super) textured: LaneMask,
+    /// The texture slot ([`crate::tables::MaterialColumns::NO_TEXTURE`] for none).
+    pub(super) texture: [u32; LANES],
+}
+
+raystage_core::simd_dispatch!(
+    /// [`materials_lanes`] compiled for the widest SIMD the CPU has.
+    pub(super) fn materials(
+        cols: &MaterialColumns,
+        alive: &LaneMask,
+        hits: &BundleHits,
+        bounce: bool,
+        m: &mut LaneMaterials,
+        uv: &mut LaneMask,
+        own: &mut Lanes3,
+    ) => materials_lanes
+);
+
+/// Each lane's material values gathered by object id (lanes that hit nothing gather row 0
+/// and are masked), and the constant colours of the lanes that show one.
+#[inline(always)]
+fn materials_lanes(
+    cols: &MaterialColumns,
+    alive: &LaneMask,
+    hits: &BundleHits,
+    bounce: bool,
+    m: &mut LaneMaterials,
+    uv: &mut LaneMask,
+    own: &mut Lanes3,
+) {
+    let last = cols.len() - 1;
+    for l in 0..LANES {
+        let hit = alive[l] & hits.found[l];
+        let o = if hit {
+            (hits.object[l] as usize).min(last)
+        } else {
+            0
+        };
+        let flags = cols.flags[o];
+        let reflection = cols.reflection[o];
+        let shows = hit & (flags & MaterialColumns::OWN != 0);
+        let textured = flags & MaterialColumns::TEXTURED != 0;
+        m.hit[l] = hit;
+        m.own[l] = shows;
+        m.unlit[l] = flags & MaterialColumns::UNLIT != 0;
+        m.reflection[l] = reflection;
+        m.reflects[l] = hit & bounce & (reflection > 0.0);
+        m.textured[l] = shows & textured;
+        m.texture[l] = cols.texture[o];
+        uv[l] = hit & textured;
+        for (c, own) in own.iter_mut().enumerate() {
+            own[l] = if shows & !textured {
+                cols.color[c][o]
+            } else {
+                own[l]
+            };
+        }
+    }
 }
 
 raystage_core::simd_dispatch!(

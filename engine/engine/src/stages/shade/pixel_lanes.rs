@@ -6,15 +6,14 @@
 
 use raystage_core::sampler::PixelSampler;
 use raystage_core::{
-    BundleHits, DVec3, LANES, LaneHits, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
+    BundleHits, LANES, LaneHits, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
 };
 
 use super::level_lanes::{
-    LaneMaterials, ShadowLanes, add_light, level_colours, shadow_rays,
+    LaneMaterials, ShadowLanes, add_light, level_colours, materials, shadow_rays,
 };
 use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleCursor, SampleOut, SampleState, Shader};
 use crate::Counters;
-use crate::tables::Material;
 
 /// Deepest recursion whose bounces go level by level in lanes (each level keeps its colours
 /// and weights until the sample is put together); deeper scenes bounce sample by sample.
@@ -123,7 +122,6 @@ impl Shader<'_> {
             scratch.levels.resize(levels, zero);
         }
         scratch.rays.set_from_bundle(bundle);
-        scratch.hits.clone_from(hits);
         // Lanes with a ray at the current level, and the level each lane's sample ends on.
         let mut alive = [false; LANES];
         alive[..n].fill(true);
@@ -132,38 +130,33 @@ impl Shader<'_> {
         let mut deepest = [0u32; LANES];
         // Light samples of each sample (for the capture's per-pixel count).
         let mut taken = [0u64; LANES];
-        // The primary level's materials, lighting and directions, for the per-sample bounces.
-        let mut primary: [Option<&Material>; LANES] = [None; LANES];
-        let mut primary_light = [Rgb::ZERO; LANES];
-        let mut primary_dirs = [DVec3::ZERO; LANES];
+        // The primary level's hits, lighting and directions, for the per-sample bounces.
+        let mut primary_hit = [false; LANES];
+        let mut primary_obj = [0u32; LANES];
+        let mut primary_light: Lanes3 = [[0.0; LANES]; 3];
+        let mut primary_dirs: Lanes3 = [[0.0; LANES]; 3];
         let mut level = 0usize;
         loop {
-            let (mats, m) = self.level_materials(&alive, level, in_lanes, scratch);
+            // The camera rays' hits are read where they are; later levels' are the scratch's.
+            let level_hits = (level == 0).then_some(hits);
+            let m = self.level_materials(&alive, level, in_lanes, level_hits, counters, scratch);
             let mut lit = [false; LANES];
             for l in 0..LANES {
                 lit[l] = m.own[l] & !m.unlit[l];
-                if alive[l] {
-                    last[l] = level;
-                }
-                if m.hit[l] {
-                    deepest[l] = level as u32;
-                    if lit[l] {
-                        taken[l] += self.lights.len() as u64;
-                    }
-                }
+                last[l] = if alive[l] { level } else { last[l] };
+                deepest[l] = if m.hit[l] { level as u32 } else { deepest[l] };
             }
-            self.level_own_colours(&mats, &m, counters, scratch);
+            let lights = self.lights.len() as u64;
+            for l in 0..LANES {
+                taken[l] += if lit[l] { lights } else { 0 };
+            }
             self.level_lighting(&lit, counters, scratch);
-            if level == 0 {
-                for l in 0..n {
-                    primary[l] = mats[l];
-                    primary_light[l] = DVec3::new(
-                        scratch.light[0][l],
-                        scratch.light[1][l],
-                        scratch.light[2][l],
-                    );
-                    primary_dirs[l] = scratch.rays.dir(l);
-                }
+            if level == 0 && (!in_lanes || out.capturing()) {
+                primary_hit = m.hit;
+                primary_obj = hits.object;
+                primary_light = scratch.light;
+                let r = &scratch.rays;
+                primary_dirs = [r.x, r.y, r.z];
             }
             let LaneScratch {
                 surf,
@@ -208,7 +201,9 @@ impl Shader<'_> {
                 let c = &scratch.levels[k].colour;
                 Rgb::new(c[0][l], c[1][l], c[2][l])
             };
-            let Some(m) = primary[l] else {
+            let v = |a: &Lanes3| Rgb::new(a[0][l], a[1][l], a[2][l]);
+            let mat = primary_hit[l].then(|| &self.shading.materials[primary_obj[l] as usize]);
+            let Some(m) = mat else {
                 // The sky needs no sample state.
                 *c = at(0);
                 out.finish(0, None, 0, counters);
@@ -218,7 +213,7 @@ impl Shader<'_> {
                 if m.surface.unlit {
                     Rgb::ONE
                 } else {
-                    primary_light[l]
+                    v(&primary_light)
                 }
             });
             if in_lanes {
@@ -237,85 +232,59 @@ impl Shader<'_> {
                 rays_left: RAY_BUDGET,
             };
             let surf = scratch.surf.get(l);
-            *c = self.secondary(primary_dirs[l], &surf, m, recursion, at(0), &mut st);
+            *c = self.secondary(v(&primary_dirs), &surf, m, recursion, at(0), &mut st);
             let deepest = st.deepest;
             let bounces = counters.light_samples - before;
             out.finish(deepest, direct, taken[l] + bounces, counters);
         }
     }
 
-    /// The materials of the `alive` lanes' hits at `level`, what the colour loop needs of
-    /// them, and their surfaces (texture coordinates where the texture reads them).
+    /// What the colour loop needs of the materials of the `alive` lanes' hits at `level`
+    /// (`hits`, else the scratch's),
+    /// their surfaces (texture coordinates where the texture reads them), and their own
+    /// colours: their texture's (one call per texture the lanes use,
+    /// [`Texture::eval_lanes`]), else their constant colour.
     fn level_materials(
         &self,
         alive: &LaneMask,
         level: usize,
         in_lanes: bool,
+        hits: Option<&BundleHits>,
+        counters: &mut Counters,
         scratch: &mut LaneScratch,
-    ) -> ([Option<&Material>; LANES], LaneMaterials) {
-        let mut mats: [Option<&Material>; LANES] = [None; LANES];
+    ) -> LaneMaterials {
         let mut m = LaneMaterials {
             hit: [false; LANES],
             own: [false; LANES],
             unlit: [false; LANES],
             reflects: [false; LANES],
             reflection: [0.0; LANES],
+            textured: [false; LANES],
+            texture: [0; LANES],
         };
         let mut uv = [false; LANES];
         let bounce = in_lanes && (level as u32) < self.settings.recursion;
-        let hits = &scratch.hits;
-        for l in 0..LANES {
-            m.hit[l] = alive[l] & hits.found[l];
-            if m.hit[l] {
-                let mat = &self.shading.materials[hits.object[l] as usize];
-                let surface = &mat.surface;
-                uv[l] = mat.texture.is_some();
-                m.own[l] = surface.reflection < 1.0;
-                m.unlit[l] = surface.unlit;
-                m.reflection[l] = surface.reflection;
-                m.reflects[l] = bounce && surface.reflection > 0.0;
-                mats[l] = Some(mat);
-            }
-        }
+        let hits = hits.unwrap_or(&scratch.hits);
+        materials(
+            &self.shading.columns,
+            alive,
+            hits,
+            bounce,
+            &mut m,
+            &mut uv,
+            &mut scratch.own,
+        );
         self.geometry
             .surface_packet(&scratch.rays, hits, &m.hit, &uv, &mut scratch.surf);
-        (mats, m)
-    }
-
-    /// The own colours of the lanes that show them: their texture's (one call per texture
-    /// the lanes use, [`Texture::eval_lanes`]), else their constant colour.
-    fn level_own_colours(
-        &self,
-        mats: &[Option<&Material>; LANES],
-        m: &LaneMaterials,
-        counters: &mut Counters,
-        scratch: &mut LaneScratch,
-    ) {
-        let mut textured = [false; LANES];
-        for l in 0..LANES {
-            if let Some(mat) = mats[l]
-                && m.own[l]
-            {
-                match mat.texture {
-                    None => {
-                        let c = mat.color;
-                        (scratch.own[0][l], scratch.own[1][l], scratch.own[2][l]) = (c.x, c.y, c.z);
-                    }
-                    Some(_) => textured[l] = true,
-                }
-            }
-        }
-        while let Some(first) = textured.iter().position(|&x| x) {
-            let t = mats[first].and_then(|mat| mat.texture);
-            let mut these = [false; LANES];
-            for l in 0..LANES {
-                these[l] = textured[l] && mats[l].and_then(|mat| mat.texture) == t;
-                textured[l] &= !these[l];
-            }
+        let mut left = m.textured;
+        while let Some(first) = left.iter().position(|&x| x) {
+            let t = m.texture[first];
+            let (these, rest) = crate::geometry::split_lanes(&left, &m.texture, t);
+            left = rest;
             counters.texture_lookups += these.iter().filter(|&&x| x).count() as u64;
-            let t = t.expect("textured lanes have a texture") as usize;
-            self.shading.textures[t].eval_lanes(&scratch.surf, &these, &mut scratch.own);
+            self.shading.textures[t as usize].eval_lanes(&scratch.surf, &these, &mut scratch.own);
         }
+        m
     }
 
     /// The lighting of the `lit` lanes into `scratch.light`: [`Shader::light_sample`]'s
