@@ -58,6 +58,14 @@ impl LaneScratch {
     }
 }
 
+/// The legacy sky of every lane's direction ([`super::sky_of`]).
+fn sky_lanes(bundle: &RayBundle, col: &mut Lanes3) {
+    for l in 0..LANES {
+        let g = 1.0 - bundle.z[l];
+        (col[0][l], col[1][l], col[2][l]) = (g, g, 1.0);
+    }
+}
+
 /// Lane `l`'s colour `c_0 + w_0 (c_1 + w_1 (... c_last))` over its levels `0..=last[l]`,
 /// innermost first, as the recursion adds them up.
 fn combine_levels(levels: &[Level], last: &[usize; LANES], col: &mut Lanes3) {
@@ -111,6 +119,14 @@ impl Shader<'_> {
     ) {
         debug_assert!(self.point_lights_only());
         let n = bundle.len();
+        if !raystage_core::bundle::any_set(&hits.found) && !out.capturing() {
+            // All sky (a third of a typical frame): nothing else to do.
+            let mut col = [[0.0; LANES]; 3];
+            sky_lanes(bundle, &mut col);
+            out.push_lanes(&col, n, counters);
+            cursor.skip(n);
+            return;
+        }
         let recursion = self.settings.recursion;
         let in_lanes = self.bounces_in_lanes();
         let levels = if in_lanes { recursion as usize + 1 } else { 1 };
