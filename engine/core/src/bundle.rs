@@ -178,6 +178,50 @@ impl RayBundle {
     }
 }
 
+/// The box of every direction of `bundles` below each one's length (NaN components
+/// ignored, as [`RayBundle::dir_box`]), or `None` when they do not all share one origin (bit
+/// for bit) or there are none. Lane-wise across the bundles in SIMD, then one reduction.
+#[must_use]
+pub fn common_dir_box(bundles: &[RayBundle]) -> Option<(DVec3, DirBox)> {
+    let origin = bundles.first()?.origin;
+    let same = |o: DVec3| o.to_array().map(f64::to_bits) == origin.to_array().map(f64::to_bits);
+    if !bundles.iter().all(|b| same(b.origin)) {
+        return None;
+    }
+    let mut lo = [[f64::INFINITY; LANES]; 3];
+    let mut hi = [[f64::NEG_INFINITY; LANES]; 3];
+    for b in bundles {
+        widen(b, &mut lo, &mut hi);
+    }
+    let keep = [true; LANES];
+    let (lx, _) = masked_min_max(&lo[0], &keep);
+    let (ly, _) = masked_min_max(&lo[1], &keep);
+    let (lz, _) = masked_min_max(&lo[2], &keep);
+    let (_, hx) = masked_min_max(&hi[0], &keep);
+    let (_, hy) = masked_min_max(&hi[1], &keep);
+    let (_, hz) = masked_min_max(&hi[2], &keep);
+    Some((origin, DirBox::new(DVec3::new(lx, ly, lz), DVec3::new(hx, hy, hz))))
+}
+
+crate::simd_dispatch!(
+    /// [`widen_lanes`] compiled for the widest SIMD the CPU has.
+    fn widen(b: &RayBundle, lo: &mut [[f64; LANES]; 3], hi: &mut [[f64; LANES]; 3]) => widen_lanes
+);
+
+/// Lane-wise `lo = min(lo, d)`, `hi = max(hi, d)` over the bundle's rays below its length.
+#[inline(always)]
+fn widen_lanes(b: &RayBundle, lo: &mut [[f64; LANES]; 3], hi: &mut [[f64; LANES]; 3]) {
+    let dirs = [&b.x, &b.y, &b.z];
+    for (axis, d) in dirs.iter().enumerate() {
+        for l in 0..LANES {
+            let inside = l < b.len;
+            let v = d[l];
+            lo[axis][l] = if inside { lo[axis][l].min(v) } else { lo[axis][l] };
+            hi[axis][l] = if inside { hi[axis][l].max(v) } else { hi[axis][l] };
+        }
+    }
+}
+
 /// Up to [`LANES`] rays with their own origins (the shadow rays of one pixel's samples toward
 /// one point light), origins and directions stored as structures of arrays.
 #[derive(Clone, Debug)]

@@ -4,8 +4,8 @@
 //! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
 //! ([`ShapeSet`]), never per primitive.
 
-use crate::bundle::{LANES, LaneMask, RayBundle, RayPacket};
-use crate::{Aabb, Ray, ShapeHit, SurfaceHit, SurfaceLanes};
+use crate::bundle::{DirBox, LANES, LaneMask, RayBundle, RayPacket};
+use crate::{Aabb, DVec3, Ray, ShapeHit, SurfaceHit, SurfaceLanes};
 
 /// One kind of geometry. Required: [`Shape::intersect`] and [`Shape::surface`]; the rest has
 /// defaults.
@@ -84,6 +84,15 @@ pub trait Shape: Send + Sync + 'static {
             done,
             |r| self.occluded(r, t_max),
         );
+    }
+
+    /// Whether no ray from `origin` with a direction in `dirs` can hit with `0 < t < t_max`
+    /// (so whole groups of rays, such as a tile's camera rays, skip the shape). Must be
+    /// conservative: `true` only where [`Shape::intersect`] would miss every such ray. The
+    /// default never culls.
+    fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
+        let _ = (origin, dirs, t_max);
+        false
     }
 
     /// [`Shape::intersect`] for each ray `l < bundle.len()` of a bundle: `out.hit[l]` and, for
@@ -250,6 +259,13 @@ pub trait ShapeSet: Send + Sync {
             done,
             |r| self.occluded(r, t_max),
         );
+    }
+
+    /// Whether every primitive misses every ray from `origin` with a direction in `dirs`
+    /// ([`Shape::misses_cone`]); the default never culls.
+    fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
+        let _ = (origin, dirs, t_max);
+        false
     }
 
     /// Whether [`ShapeSet::occluded_packet`] tests the lanes together ([`Shape::PACKET_LANES`]).
@@ -594,6 +610,11 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
                 break;
             }
         }
+    }
+
+    fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
+        // Small tables only: a tile asks once, and a long table's answer is "no" anyway.
+        self.shapes.len() <= 16 && self.shapes.iter().all(|s| s.misses_cone(origin, dirs, t_max))
     }
 
     fn packet_lanes(&self) -> bool {

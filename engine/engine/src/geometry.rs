@@ -2,7 +2,7 @@
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
-    BundleHits, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet,
+    BundleHits, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet,
     SurfaceHit, SurfaceLanes, TraversalCost,
 };
 
@@ -44,6 +44,23 @@ impl SceneHit {
             hits.param[l] = h.hit.param;
             hits.sub[l] = h.hit.sub;
         }
+    }
+}
+
+/// Shape tables a group of rays skips ([`SceneGeometry::cone_cull`]): bit `i` for table `i`
+/// (tables past 64 are never culled).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TableCull(u64);
+
+impl TableCull {
+    /// Nothing culled.
+    pub const NONE: Self = Self(0);
+
+    /// Whether table `i` is culled.
+    #[inline]
+    #[must_use]
+    pub fn skips(self, i: usize) -> bool {
+        i < 64 && self.0 >> i & 1 != 0
     }
 }
 
@@ -247,6 +264,33 @@ impl SceneGeometry {
         out: &mut BundleHits,
         scratch: &mut LaneHits,
     ) {
+        self.closest_bundle_culled(bundle, t_max, TableCull::NONE, out, scratch);
+    }
+
+    /// The tables that miss every ray from `origin` with a direction in `dirs` and
+    /// `0 < t < t_max` ([`ShapeSet::misses_cone`]): a tile's camera rays ask once, and their
+    /// bundles then skip those tables ([`SceneGeometry::closest_bundle_culled`]).
+    #[must_use]
+    pub fn cone_cull(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> TableCull {
+        let mut cull = TableCull::NONE;
+        for (si, set) in self.sets.iter().enumerate().take(64) {
+            if set.misses_cone(origin, dirs, t_max) {
+                cull.0 |= 1 << si;
+            }
+        }
+        cull
+    }
+
+    /// [`SceneGeometry::closest_bundle`] for a bundle whose rays all lie in a cone that
+    /// `cull` came from ([`SceneGeometry::cone_cull`]): the culled tables are not asked.
+    pub fn closest_bundle_culled(
+        &self,
+        bundle: &RayBundle,
+        t_max: f64,
+        cull: TableCull,
+        out: &mut BundleHits,
+        scratch: &mut LaneHits,
+    ) {
         let mut active = [false; LANES];
         for (l, a) in active.iter_mut().enumerate() {
             *a = l < bundle.len();
@@ -260,12 +304,17 @@ impl SceneGeometry {
         match &self.top {
             None => {
                 for (si, set) in self.sets.iter().enumerate() {
-                    set.closest_bundle(bundle, si as u32, t_max, &active, out, scratch);
+                    if !cull.skips(si) {
+                        set.closest_bundle(bundle, si as u32, t_max, &active, out, scratch);
+                    }
                 }
             }
             Some(top) => {
                 for &si in &top.unbounded_sets {
-                    self.sets[si as usize].closest_bundle(bundle, si, t_max, &active, out, scratch);
+                    if !cull.skips(si as usize) {
+                        let set = &self.sets[si as usize];
+                        set.closest_bundle(bundle, si, t_max, &active, out, scratch);
+                    }
                 }
                 for l in 0..bundle.len() {
                     if active[l] {

@@ -32,7 +32,7 @@ pub use error::{EngineError, SceneError, StageError};
 pub use error_estimate::{ErrorEstimate, PixelStats, ProgressiveOptions};
 pub use film::Film;
 pub use frame::{CaptureBuffers, FrameCapture, FrameContext, Kept, Modes, Tile};
-pub use geometry::{SceneGeometry, SceneHit, TopLevelSummary};
+pub use geometry::{SceneGeometry, SceneHit, TableCull, TopLevelSummary};
 pub use phase::Phase;
 pub use plan::{Plan, PlanEntry};
 pub use plugin::Plugin;

@@ -3,7 +3,7 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::check_point;
 use raystage_core::{
-    BundleHits, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
+    BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
     ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
 };
 use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
@@ -118,6 +118,28 @@ impl Shape for PlaneShape {
     /// [`PlaneShape::intersect`] on every lane, each with its own origin.
     fn occluded_packet(&self, packet: &RayPacket, t_max: f64, done: &mut LaneMask) {
         plane_packet_simd(self, packet, t_max, done);
+    }
+
+    /// No ray of the cone can hit when the origin lies on the plane to within its error, or
+    /// when every direction's `d . n` has the sign that [`PlaneShape::intersect`] rejects:
+    /// bounded over the box of directions, with a margin of 1e-9 of the terms' magnitudes
+    /// (each ray's rounding is about 1e-16 of them).
+    fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
+        let _ = t_max;
+        let w = self.point - origin;
+        let num = w.dot(self.n);
+        let num_err = gamma(4) * (self.point.abs() + origin.abs()).dot(self.n.abs());
+        if !(num.abs() > num_err) {
+            return true;
+        }
+        let (a, b) = (dirs.lo * self.n, dirs.hi * self.n);
+        let (dn_lo, dn_hi) = (a.min(b).element_sum(), a.max(b).element_sum());
+        let margin = 1e-9 * (a.abs().max(b.abs())).element_sum();
+        if num > 0.0 {
+            dn_hi + margin <= 0.0
+        } else {
+            dn_lo - margin > 0.0
+        }
     }
 
     /// [`PlaneShape::intersect`] on every lane, each with its own origin.

@@ -4,7 +4,7 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
 use raystage_core::{
-    Aabb, BundleHits, DVec2, DVec3, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
+    Aabb, BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
     ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
 };
 use raystage_engine::tables::gather_shapes;
@@ -88,17 +88,18 @@ impl Sphere {
     /// a point not next to a sphere is rejected by this alone; so is one leaving the sphere.
     #[inline(always)]
     fn bundle_misses(&self, b: &RayBundle, t_max: f64) -> bool {
-        if b.is_empty() {
-            return true;
-        }
+        b.is_empty() || self.cone_misses(b.origin, &b.dir_box(), t_max)
+    }
+
+    /// [`Sphere::bundle_misses`] for any rays from `origin` with directions in `bx`.
+    #[inline(always)]
+    fn cone_misses(&self, origin: DVec3, bx: &DirBox, t_max: f64) -> bool {
         // The cone is followed to t = 1 at least (conservative for shorter segments), so
         // shadow rays of any t_max <= 1 share one test; camera rays follow it to infinity.
         let t_end = if t_max <= 1.0 { 1.0 } else { t_max };
         if t_end.is_nan() {
             return false;
         }
-        let origin = b.origin;
-        let bx = b.dir_box();
         let (c, r_box) = (bx.centre, bx.radius);
         let w = self.center - origin;
         let cc = c.length_squared();
@@ -243,6 +244,11 @@ impl Shape for Sphere {
                 out.uv_kind[l] = UvKind::Spherical;
             }
         }
+    }
+
+    /// The bundle cull ([`Sphere::bundle_misses`]) for a whole cone of rays.
+    fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
+        self.cone_misses(origin, dirs, t_max)
     }
 
     fn bounds(&self) -> Option<Aabb> {

@@ -1,8 +1,8 @@
 //! `cast`: the closest hit of every camera ray.
 
-use raystage_core::{BundleHits, LANES, LaneHits};
+use raystage_core::{BundleHits, LANES, LaneHits, RayBundle};
 
-use crate::{FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, Tile};
+use crate::{FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, TableCull, Tile};
 
 /// The stage.
 #[must_use]
@@ -13,6 +13,15 @@ pub fn stage() -> Stage {
         .needs(Need::Resource("scene-geometry"))
         .dump(crate::dump::dump_cast)
         .writes(&["primary-hits"])
+}
+
+/// The tables that every camera ray of the tile misses, from the cone of their directions
+/// (none when the bundles do not share one origin).
+fn tile_cull(geometry: &SceneGeometry, rays: &[RayBundle]) -> TableCull {
+    match raystage_core::bundle::common_dir_box(rays) {
+        Some((origin, dirs)) => geometry.cone_cull(origin, &dirs, f64::INFINITY),
+        None => TableCull::NONE,
+    }
 }
 
 fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
@@ -35,8 +44,9 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     } else {
         // A pixel's samples (one origin: the eye) go as bundles, their hits written in place.
         let mut scratch = LaneHits::default();
+        let cull = tile_cull(geometry, &tile.rays);
         for (bundle, hits) in tile.rays.iter().zip(tile.hits.iter_mut()) {
-            geometry.closest_bundle(bundle, f64::INFINITY, hits, &mut scratch);
+            geometry.closest_bundle_culled(bundle, f64::INFINITY, cull, hits, &mut scratch);
         }
     }
     let pixels = tile.pixel_count();
