@@ -95,6 +95,14 @@ pub trait Shape: Send + Sync + 'static {
         false
     }
 
+    /// Whether no segment from a point of box `from` to a point of box `to` meets the shape
+    /// (so a group of shadow rays, from a tile's hit points to one light, skips it). Must be
+    /// conservative, as [`Shape::misses_cone`]. The default never culls.
+    fn misses_segments(&self, from: &DirBox, to: &DirBox) -> bool {
+        let _ = (from, to);
+        false
+    }
+
     /// [`Shape::intersect`] for each ray `l < bundle.len()` of a bundle: `out.hit[l]` and, for
     /// hits, `out.t[l]`, `out.param[l]`, `out.sub[l]`, exactly as `intersect` gives them
     /// (lanes past `len` are not hits). Override to test the lanes in SIMD.
@@ -265,6 +273,13 @@ pub trait ShapeSet: Send + Sync {
     /// ([`Shape::misses_cone`]); the default never culls.
     fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
         let _ = (origin, dirs, t_max);
+        false
+    }
+
+    /// Whether every primitive misses every segment from box `from` to box `to`
+    /// ([`Shape::misses_segments`]); the default never culls.
+    fn misses_segments(&self, from: &DirBox, to: &DirBox) -> bool {
+        let _ = (from, to);
         false
     }
 
@@ -615,6 +630,10 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
     fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
         // Small tables only: a tile asks once, and a long table's answer is "no" anyway.
         self.shapes.len() <= 16 && self.shapes.iter().all(|s| s.misses_cone(origin, dirs, t_max))
+    }
+
+    fn misses_segments(&self, from: &DirBox, to: &DirBox) -> bool {
+        self.shapes.len() <= 16 && self.shapes.iter().all(|s| s.misses_segments(from, to))
     }
 
     fn packet_lanes(&self) -> bool {

@@ -281,6 +281,20 @@ impl SceneGeometry {
         cull
     }
 
+    /// The tables that miss every segment from a point of `from` to a point of `to`
+    /// ([`ShapeSet::misses_segments`]): the shadow rays of a tile's hits toward one light
+    /// ask once ([`SceneGeometry::occluded_packet_culled`]).
+    #[must_use]
+    pub fn segment_cull(&self, from: &DirBox, to: &DirBox) -> TableCull {
+        let mut cull = TableCull::NONE;
+        for (si, set) in self.sets.iter().enumerate().take(64) {
+            if set.misses_segments(from, to) {
+                cull.0 |= 1 << si;
+            }
+        }
+        cull
+    }
+
     /// [`SceneGeometry::closest_bundle`] for a bundle whose rays all lie in a cone that
     /// `cull` came from ([`SceneGeometry::cone_cull`]): the culled tables are not asked.
     pub fn closest_bundle_culled(
@@ -565,7 +579,7 @@ impl SceneGeometry {
             bundle.len(),
             |l| bundle.ray(l),
             || skipped_lanes(bundle, active),
-            |set, done| set.occluded_bundle(bundle, t_max, done),
+            |_, set, done| set.occluded_bundle(bundle, t_max, done),
             t_max,
         )
     }
@@ -577,11 +591,28 @@ impl SceneGeometry {
     /// by ray.
     #[must_use]
     pub fn occluded_packet(&self, packet: &RayPacket, t_max: f64, active: &LaneMask) -> LaneMask {
+        self.occluded_packet_culled(packet, t_max, active, TableCull::NONE)
+    }
+
+    /// [`SceneGeometry::occluded_packet`] for rays whose segments all lie in a group that
+    /// `cull` came from ([`SceneGeometry::segment_cull`]): the culled tables are not asked.
+    #[must_use]
+    pub fn occluded_packet_culled(
+        &self,
+        packet: &RayPacket,
+        t_max: f64,
+        active: &LaneMask,
+        cull: TableCull,
+    ) -> LaneMask {
         self.occluded_lanes(
             packet.len(),
             |l| packet.ray(l),
             || skipped_packet_lanes(packet, active),
-            |set, done| set.occluded_packet(packet, t_max, done),
+            |si, set, done| {
+                if !cull.skips(si) {
+                    set.occluded_packet(packet, t_max, done);
+                }
+            },
             t_max,
         )
     }
@@ -597,21 +628,21 @@ impl SceneGeometry {
         len: usize,
         ray: impl Fn(usize) -> Ray,
         skipped: impl FnOnce() -> LaneMask,
-        test: impl Fn(&dyn ShapeSet, &mut LaneMask),
+        test: impl Fn(usize, &dyn ShapeSet, &mut LaneMask),
         t_max: f64,
     ) -> LaneMask {
         let skip = skipped();
         let mut out = skip;
         // The whole tables: every table, or with a top level the unbounded ones (planes).
-        let whole: &mut dyn Iterator<Item = &Box<dyn ShapeSet>> = match &self.top {
-            None => &mut self.sets.iter(),
-            Some(top) => &mut top.unbounded_sets.iter().map(|&s| &self.sets[s as usize]),
+        let whole: &mut dyn Iterator<Item = usize> = match &self.top {
+            None => &mut (0..self.sets.len()),
+            Some(top) => &mut top.unbounded_sets.iter().map(|&s| s as usize),
         };
-        for set in whole {
+        for si in whole {
             if raystage_core::bundle::all_below(&out, len) {
                 break;
             }
-            test(&**set, &mut out);
+            test(si, &*self.sets[si], &mut out);
         }
         if let Some(top) = &self.top {
             for l in 0..len {

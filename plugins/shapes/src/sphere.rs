@@ -246,6 +246,11 @@ impl Shape for Sphere {
         }
     }
 
+    /// The packet cull's capsule ([`Sphere::packet_misses`]) for a whole group of segments.
+    fn misses_segments(&self, from: &DirBox, to: &DirBox) -> bool {
+        self.capsule_misses(from, to)
+    }
+
     /// The bundle cull ([`Sphere::bundle_misses`]) for a whole cone of rays.
     fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
         self.cone_misses(origin, dirs, t_max)
@@ -376,6 +381,13 @@ impl Sphere {
             return false;
         }
         let (a, b) = p.segment_boxes(t_end, settled);
+        self.capsule_misses(&a, &b)
+    }
+
+    /// Whether no segment from a point of box `a` to a point of box `b` meets the sphere
+    /// (the capsule test of [`Sphere::packet_misses`]).
+    #[inline(always)]
+    fn capsule_misses(&self, a: &DirBox, b: &DirBox) -> bool {
         let r_box = a.radius.max(b.radius);
         let axis = b.centre - a.centre;
         let w = self.center - a.centre;

@@ -179,6 +179,9 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let lanes =
         shader.point_lights_only() && geometry.packets_pay_off() && !frame.modes.per_sample_shading;
     let mut scratch = lanes.then(|| Box::new(LaneScratch::new()));
+    if let Some(scratch) = &mut scratch {
+        scratch.set_tile(&shader, &tile.rays, &tile.hits);
+    }
     let mut rays = [Ray::new(DVec3::ZERO, DVec3::ZERO); LANES];
     let mut hits: [Option<SceneHit>; LANES] = [None; LANES];
     let (x0, y0, w, image_w) = (tile.x0, tile.y0, tile.width as usize, tile.image_width);

@@ -7,7 +7,9 @@
 use raystage_core::float::offset_ray_origin_lanes;
 
 use crate::tables::MaterialColumns;
-use raystage_core::{BundleHits, DVec3, LANES, LaneMask, Lanes3, RayPacket, Rgb, SurfaceLanes};
+use raystage_core::{
+    BundleHits, DVec3, DirBox, LANES, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
+};
 
 /// The shadow rays of one level's hits toward one point light.
 pub(super) struct ShadowLanes {
@@ -242,4 +244,69 @@ fn level_colours_lanes(
         rays.y[l] = if k { r.y } else { rays.y[l] };
         rays.z[l] = if k { r.z } else { rays.z[l] };
     }
+}
+
+/// The box of the hit points `origin + t d` of every bundle's hit lanes, padded by `1e-9`
+/// of its magnitude (a shadow ray's origin sits within its hit's error bound of that point;
+/// origins outside the box are caught by [`origins_within`]), or `None` without hits.
+pub(super) fn hit_point_box(bundles: &[RayBundle], hits: &[BundleHits]) -> Option<DirBox> {
+    let mut lo = [[f64::INFINITY; LANES]; 3];
+    let mut hi = [[f64::NEG_INFINITY; LANES]; 3];
+    for (b, h) in bundles.iter().zip(hits) {
+        if raystage_core::bundle::any_set(&h.found) {
+            widen_points(b, h, &mut lo, &mut hi);
+        }
+    }
+    let fold = |a: &[f64; LANES], min: bool| {
+        a.iter()
+            .copied()
+            .reduce(|x, y| if min { x.min(y) } else { x.max(y) })
+            .unwrap_or(f64::NAN)
+    };
+    let lo = DVec3::new(fold(&lo[0], true), fold(&lo[1], true), fold(&lo[2], true));
+    let hi = DVec3::new(fold(&hi[0], false), fold(&hi[1], false), fold(&hi[2], false));
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let pad = 1e-9 * (lo.abs().max(hi.abs()).max_element() + 1e-300);
+    Some(DirBox::new(lo - pad, hi + pad))
+}
+
+raystage_core::simd_dispatch!(
+    /// [`widen_points_lanes`] compiled for the widest SIMD the CPU has.
+    fn widen_points(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut Lanes3) => widen_points_lanes
+);
+
+/// Lane-wise `lo = min(lo, p)`, `hi = max(hi, p)` over the hit points of the hit lanes.
+#[inline(always)]
+fn widen_points_lanes(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut Lanes3) {
+    let o = b.origin;
+    for l in 0..LANES {
+        let p = o + DVec3::new(b.x[l], b.y[l], b.z[l]) * h.t[l];
+        for axis in 0..3 {
+            let v = p[axis];
+            let keep = h.found[l];
+            lo[axis][l] = if keep { lo[axis][l].min(v) } else { lo[axis][l] };
+            hi[axis][l] = if keep { hi[axis][l].max(v) } else { hi[axis][l] };
+        }
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`origins_within_lanes`] compiled for the widest SIMD the CPU has.
+    pub(super) fn origins_within(sh: &ShadowLanes, bx: &DirBox) -> bool => origins_within_lanes
+);
+
+/// Whether the origin of every cast shadow ray lies in `bx` (NaN: no).
+#[inline(always)]
+fn origins_within_lanes(sh: &ShadowLanes, bx: &DirBox) -> bool {
+    let p = &sh.packet;
+    let mut ok = [false; LANES];
+    for l in 0..LANES {
+        let o = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
+        let inside = (o.x >= bx.lo.x) & (o.y >= bx.lo.y) & (o.z >= bx.lo.z);
+        let inside = inside & (o.x <= bx.hi.x) & (o.y <= bx.hi.y) & (o.z <= bx.hi.z);
+        ok[l] = inside | !sh.cast[l];
+    }
+    ok.iter().all(|&x| x)
 }

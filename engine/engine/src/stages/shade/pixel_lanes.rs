@@ -6,14 +6,15 @@
 
 use raystage_core::sampler::PixelSampler;
 use raystage_core::{
-    BundleHits, LANES, LaneHits, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
+    BundleHits, DirBox, LANES, LaneHits, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
 };
 
 use super::level_lanes::{
-    LaneMaterials, ShadowLanes, add_light, level_colours, materials, shadow_rays,
+    LaneMaterials, ShadowLanes, add_light, hit_point_box, level_colours, materials,
+    origins_within, shadow_rays,
 };
 use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleCursor, SampleOut, SampleState, Shader};
-use crate::Counters;
+use crate::{Counters, TableCull};
 
 /// Deepest recursion whose bounces go level by level in lanes (each level keeps its colours
 /// and weights until the sample is put together); deeper scenes bounce sample by sample.
@@ -41,6 +42,10 @@ pub(super) struct LaneScratch {
     hits: BundleHits,
     lane_hits: LaneHits,
     levels: Vec<Level>,
+    /// The box of the tile's primary hit points and, per light, the tables its shadow
+    /// rays from there all miss ([`LaneScratch::set_tile`]).
+    tile_points: Option<DirBox>,
+    light_culls: Vec<TableCull>,
 }
 
 impl LaneScratch {
@@ -54,6 +59,27 @@ impl LaneScratch {
             hits: BundleHits::default(),
             lane_hits: LaneHits::default(),
             levels: Vec::new(),
+            tile_points: None,
+            light_culls: Vec::new(),
+        }
+    }
+
+    /// Culls for the primary shadow rays of a tile (camera `bundles` with their `hits`): the
+    /// shape tables that miss every segment from the box of the hit points to each light.
+    pub(super) fn set_tile(
+        &mut self,
+        shader: &Shader<'_>,
+        bundles: &[RayBundle],
+        hits: &[BundleHits],
+    ) {
+        self.tile_points = hit_point_box(bundles, hits);
+        self.light_culls.clear();
+        if let Some(points) = &self.tile_points {
+            for li in shader.lights {
+                let at = DirBox::new(li.position, li.position);
+                self.light_culls
+                    .push(shader.geometry.segment_cull(points, &at));
+            }
         }
     }
 }
@@ -166,7 +192,7 @@ impl Shader<'_> {
             for l in 0..LANES {
                 taken[l] += if lit[l] { lights } else { 0 };
             }
-            self.level_lighting(&lit, counters, scratch);
+            self.level_lighting(&lit, level == 0, counters, scratch);
             if level == 0 && (!in_lanes || out.capturing()) {
                 primary_hit = m.hit;
                 primary_obj = hits.object;
@@ -305,7 +331,13 @@ impl Shader<'_> {
 
     /// The lighting of the `lit` lanes into `scratch.light`: [`Shader::light_sample`]'s
     /// values light by light, each light's shadow rays tested as one packet.
-    fn level_lighting(&self, lit: &LaneMask, counters: &mut Counters, scratch: &mut LaneScratch) {
+    fn level_lighting(
+        &self,
+        lit: &LaneMask,
+        primary: bool,
+        counters: &mut Counters,
+        scratch: &mut LaneScratch,
+    ) {
         if !raystage_core::bundle::any_set(lit) {
             return;
         }
@@ -314,6 +346,8 @@ impl Shader<'_> {
             light,
             shadow,
             rays,
+            tile_points,
+            light_culls,
             ..
         } = scratch;
         let ambient = self.settings.ambient;
@@ -325,13 +359,18 @@ impl Shader<'_> {
             }
         }
         let lit_count = lit.iter().filter(|&&x| x).count() as u64;
-        for li in self.lights {
+        for (i, li) in self.lights.iter().enumerate() {
             shadow_rays(surf, rays, lit, li.position, shadow);
             counters.light_samples += lit_count;
             counters.shadow_rays += shadow.cast.iter().filter(|&&x| x).count() as u64;
-            let blocked = self
-                .geometry
-                .occluded_packet(&shadow.packet, SHADOW_T_MAX, &shadow.cast);
+            // The tile's cull holds for primary shadow rays that start in its box of points.
+            let cull = match tile_points {
+                Some(points) if primary && origins_within(shadow, points) => light_culls[i],
+                _ => TableCull::NONE,
+            };
+            let blocked =
+                self.geometry
+                    .occluded_packet_culled(&shadow.packet, SHADOW_T_MAX, &shadow.cast, cull);
             add_light(shadow, &blocked, lit, li.color * li.intensity, light);
         }
     }
