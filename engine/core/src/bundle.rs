@@ -200,7 +200,10 @@ pub fn common_dir_box(bundles: &[RayBundle]) -> Option<(DVec3, DirBox)> {
     let (_, hx) = masked_min_max(&hi[0], &keep);
     let (_, hy) = masked_min_max(&hi[1], &keep);
     let (_, hz) = masked_min_max(&hi[2], &keep);
-    Some((origin, DirBox::new(DVec3::new(lx, ly, lz), DVec3::new(hx, hy, hz))))
+    Some((
+        origin,
+        DirBox::new(DVec3::new(lx, ly, lz), DVec3::new(hx, hy, hz)),
+    ))
 }
 
 crate::simd_dispatch!(
@@ -216,8 +219,16 @@ fn widen_lanes(b: &RayBundle, lo: &mut [[f64; LANES]; 3], hi: &mut [[f64; LANES]
         for l in 0..LANES {
             let inside = l < b.len;
             let v = d[l];
-            lo[axis][l] = if inside { lo[axis][l].min(v) } else { lo[axis][l] };
-            hi[axis][l] = if inside { hi[axis][l].max(v) } else { hi[axis][l] };
+            lo[axis][l] = if inside {
+                lo[axis][l].min(v)
+            } else {
+                lo[axis][l]
+            };
+            hi[axis][l] = if inside {
+                hi[axis][l].max(v)
+            } else {
+                hi[axis][l]
+            };
         }
     }
 }

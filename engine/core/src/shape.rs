@@ -629,7 +629,11 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
 
     fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
         // Small tables only: a tile asks once, and a long table's answer is "no" anyway.
-        self.shapes.len() <= 16 && self.shapes.iter().all(|s| s.misses_cone(origin, dirs, t_max))
+        self.shapes.len() <= 16
+            && self
+                .shapes
+                .iter()
+                .all(|s| s.misses_cone(origin, dirs, t_max))
     }
 
     fn misses_segments(&self, from: &DirBox, to: &DirBox) -> bool {

@@ -165,6 +165,9 @@ pub struct Tile {
     pub counters: Counters,
     /// Debug buffers, present only in capture mode.
     pub capture: Option<Box<CaptureBuffers>>,
+    /// The shade stage's lane buffers, kept from tile to tile (made once per thread: made
+    /// per tile, their zeroing was a memset of kilobytes each time).
+    pub(crate) shade_scratch: Option<Box<crate::stages::shade::LaneScratch>>,
 }
 
 impl Tile {
@@ -185,6 +188,7 @@ impl Tile {
             pixels: Vec::new(),
             counters: Counters::default(),
             capture: None,
+            shade_scratch: None,
         }
     }
 

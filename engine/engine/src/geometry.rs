@@ -2,8 +2,8 @@
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{
-    BundleHits, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, ShapeHit, ShapeSet,
-    SurfaceHit, SurfaceLanes, TraversalCost,
+    BundleHits, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, ShapeHit,
+    ShapeSet, SurfaceHit, SurfaceLanes, TraversalCost,
 };
 
 /// A hit in the scene: which table, which primitive, and the shape's own hit record.

@@ -4,8 +4,8 @@
 use raystage_core::float::gamma;
 use raystage_core::validate::{check_point, check_positive};
 use raystage_core::{
-    Aabb, BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
-    ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
+    Aabb, BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket,
+    Shape, ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
 };
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{

@@ -20,7 +20,7 @@ mod level_lanes;
 mod light_lanes;
 mod pixel_lanes;
 
-use pixel_lanes::LaneScratch;
+pub(crate) use pixel_lanes::LaneScratch;
 use raystage_core::LANES;
 
 use super::lights::Lights;
@@ -178,7 +178,16 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let set = super::camera::sample_set(frame);
     let lanes =
         shader.point_lights_only() && geometry.packets_pay_off() && !frame.modes.per_sample_shading;
-    let mut scratch = lanes.then(|| Box::new(LaneScratch::new()));
+    // Taken out of the tile for the stage and put back at the end.
+    let mut scratch = if lanes {
+        Some(
+            tile.shade_scratch
+                .take()
+                .unwrap_or_else(|| Box::new(LaneScratch::new())),
+        )
+    } else {
+        None
+    };
     if let Some(scratch) = &mut scratch {
         scratch.set_tile(&shader, &tile.rays, &tile.hits);
     }
@@ -246,6 +255,7 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         }
     }
     tile.counters.add(&counters);
+    tile.shade_scratch = scratch;
 }
 
 /// The pixel and local sample of the next sample to shade, in tile order.

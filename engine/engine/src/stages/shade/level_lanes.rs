@@ -264,7 +264,11 @@ pub(super) fn hit_point_box(bundles: &[RayBundle], hits: &[BundleHits]) -> Optio
             .unwrap_or(f64::NAN)
     };
     let lo = DVec3::new(fold(&lo[0], true), fold(&lo[1], true), fold(&lo[2], true));
-    let hi = DVec3::new(fold(&hi[0], false), fold(&hi[1], false), fold(&hi[2], false));
+    let hi = DVec3::new(
+        fold(&hi[0], false),
+        fold(&hi[1], false),
+        fold(&hi[2], false),
+    );
     if !(lo.is_finite() && hi.is_finite()) {
         return None;
     }
@@ -286,8 +290,16 @@ fn widen_points_lanes(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut L
         for axis in 0..3 {
             let v = p[axis];
             let keep = h.found[l];
-            lo[axis][l] = if keep { lo[axis][l].min(v) } else { lo[axis][l] };
-            hi[axis][l] = if keep { hi[axis][l].max(v) } else { hi[axis][l] };
+            lo[axis][l] = if keep {
+                lo[axis][l].min(v)
+            } else {
+                lo[axis][l]
+            };
+            hi[axis][l] = if keep {
+                hi[axis][l].max(v)
+            } else {
+                hi[axis][l]
+            };
         }
     }
 }

@@ -10,8 +10,8 @@ use raystage_core::{
 };
 
 use super::level_lanes::{
-    LaneMaterials, ShadowLanes, add_light, hit_point_box, level_colours, materials,
-    origins_within, shadow_rays,
+    LaneMaterials, ShadowLanes, add_light, hit_point_box, level_colours, materials, origins_within,
+    shadow_rays,
 };
 use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleCursor, SampleOut, SampleState, Shader};
 use crate::{Counters, TableCull};
@@ -31,7 +31,7 @@ struct Level {
 
 /// Per-lane buffers of [`Shader::shade_lanes`], made once per tile: clearing them for every
 /// bundle filled the store buffer.
-pub(super) struct LaneScratch {
+pub(crate) struct LaneScratch {
     surf: SurfaceLanes,
     /// Own colour and lighting of the lanes that have them (read only there).
     own: Lanes3,
@@ -46,6 +46,14 @@ pub(super) struct LaneScratch {
     /// rays from there all miss ([`LaneScratch::set_tile`]).
     tile_points: Option<DirBox>,
     light_culls: Vec<TableCull>,
+    /// The current level's material values.
+    mats: LaneMaterials,
+    /// The primary level's hits, lighting and directions, for the per-sample bounces and
+    /// the capture (set only where read).
+    primary_hit: LaneMask,
+    primary_obj: [u32; LANES],
+    primary_light: Lanes3,
+    primary_dirs: Lanes3,
 }
 
 impl LaneScratch {
@@ -61,6 +69,19 @@ impl LaneScratch {
             levels: Vec::new(),
             tile_points: None,
             light_culls: Vec::new(),
+            mats: LaneMaterials {
+                hit: [false; LANES],
+                own: [false; LANES],
+                unlit: [false; LANES],
+                reflects: [false; LANES],
+                reflection: [0.0; LANES],
+                textured: [false; LANES],
+                texture: [0; LANES],
+            },
+            primary_hit: [false; LANES],
+            primary_obj: [0; LANES],
+            primary_light: [[0.0; LANES]; 3],
+            primary_dirs: [[0.0; LANES]; 3],
         }
     }
 
@@ -172,16 +193,13 @@ impl Shader<'_> {
         let mut deepest = [0u32; LANES];
         // Light samples of each sample (for the capture's per-pixel count).
         let mut taken = [0u64; LANES];
-        // The primary level's hits, lighting and directions, for the per-sample bounces.
-        let mut primary_hit = [false; LANES];
-        let mut primary_obj = [0u32; LANES];
-        let mut primary_light: Lanes3 = [[0.0; LANES]; 3];
-        let mut primary_dirs: Lanes3 = [[0.0; LANES]; 3];
         let mut level = 0usize;
         loop {
             // The camera rays' hits are read where they are; later levels' are the scratch's.
             let level_hits = (level == 0).then_some(hits);
-            let m = self.level_materials(&alive, level, in_lanes, level_hits, counters, scratch);
+            self.level_materials(&alive, level, in_lanes, level_hits, counters, scratch);
+            let m = &scratch.mats;
+            let reflects = m.reflects;
             let mut lit = [false; LANES];
             for l in 0..LANES {
                 lit[l] = m.own[l] & !m.unlit[l];
@@ -194,11 +212,11 @@ impl Shader<'_> {
             }
             self.level_lighting(&lit, level == 0, counters, scratch);
             if level == 0 && (!in_lanes || out.capturing()) {
-                primary_hit = m.hit;
-                primary_obj = hits.object;
-                primary_light = scratch.light;
+                scratch.primary_hit = scratch.mats.hit;
+                scratch.primary_obj = hits.object;
+                scratch.primary_light = scratch.light;
                 let r = &scratch.rays;
-                primary_dirs = [r.x, r.y, r.z];
+                scratch.primary_dirs = [r.x, r.y, r.z];
             }
             let LaneScratch {
                 surf,
@@ -206,22 +224,23 @@ impl Shader<'_> {
                 light,
                 rays,
                 levels: store,
+                mats,
                 ..
             } = scratch;
             let Level { colour, weight } = &mut store[level];
-            level_colours(&m, surf, own, light, rays, colour, weight);
-            if !raystage_core::bundle::any_set(&m.reflects) {
+            level_colours(mats, surf, own, light, rays, colour, weight);
+            if !raystage_core::bundle::any_set(&reflects) {
                 break;
             }
-            counters.reflection_rays += m.reflects.iter().filter(|&&r| r).count() as u64;
+            counters.reflection_rays += reflects.iter().filter(|&&r| r).count() as u64;
             self.geometry.closest_packet(
                 &scratch.rays,
                 f64::INFINITY,
-                &m.reflects,
+                &reflects,
                 &mut scratch.hits,
                 &mut scratch.lane_hits,
             );
-            alive = m.reflects;
+            alive = reflects;
             level += 1;
         }
         // Each sample's levels put together from the deepest up (the per-sample recursion's
@@ -244,7 +263,8 @@ impl Shader<'_> {
                 Rgb::new(c[0][l], c[1][l], c[2][l])
             };
             let v = |a: &Lanes3| Rgb::new(a[0][l], a[1][l], a[2][l]);
-            let mat = primary_hit[l].then(|| &self.shading.materials[primary_obj[l] as usize]);
+            let mat = scratch.primary_hit[l]
+                .then(|| &self.shading.materials[scratch.primary_obj[l] as usize]);
             let Some(m) = mat else {
                 // The sky needs no sample state.
                 *c = at(0);
@@ -255,7 +275,7 @@ impl Shader<'_> {
                 if m.surface.unlit {
                     Rgb::ONE
                 } else {
-                    v(&primary_light)
+                    v(&scratch.primary_light)
                 }
             });
             if in_lanes {
@@ -274,7 +294,14 @@ impl Shader<'_> {
                 rays_left: RAY_BUDGET,
             };
             let surf = scratch.surf.get(l);
-            *c = self.secondary(v(&primary_dirs), &surf, m, recursion, at(0), &mut st);
+            *c = self.secondary(
+                v(&scratch.primary_dirs),
+                &surf,
+                m,
+                recursion,
+                at(0),
+                &mut st,
+            );
             let deepest = st.deepest;
             let bounces = counters.light_samples - before;
             out.finish(deepest, direct, taken[l] + bounces, counters);
@@ -294,16 +321,7 @@ impl Shader<'_> {
         hits: Option<&BundleHits>,
         counters: &mut Counters,
         scratch: &mut LaneScratch,
-    ) -> LaneMaterials {
-        let mut m = LaneMaterials {
-            hit: [false; LANES],
-            own: [false; LANES],
-            unlit: [false; LANES],
-            reflects: [false; LANES],
-            reflection: [0.0; LANES],
-            textured: [false; LANES],
-            texture: [0; LANES],
-        };
+    ) {
         let mut uv = [false; LANES];
         let bounce = in_lanes && (level as u32) < self.settings.recursion;
         let hits = hits.unwrap_or(&scratch.hits);
@@ -312,10 +330,11 @@ impl Shader<'_> {
             alive,
             hits,
             bounce,
-            &mut m,
+            &mut scratch.mats,
             &mut uv,
             &mut scratch.own,
         );
+        let m = &scratch.mats;
         self.geometry
             .surface_packet(&scratch.rays, hits, &m.hit, &uv, &mut scratch.surf);
         let mut left = m.textured;
@@ -326,7 +345,6 @@ impl Shader<'_> {
             counters.texture_lookups += these.iter().filter(|&&x| x).count() as u64;
             self.shading.textures[t as usize].eval_lanes(&scratch.surf, &these, &mut scratch.own);
         }
-        m
     }
 
     /// The lighting of the `lit` lanes into `scratch.light`: [`Shader::light_sample`]'s
@@ -368,9 +386,12 @@ impl Shader<'_> {
                 Some(points) if primary && origins_within(shadow, points) => light_culls[i],
                 _ => TableCull::NONE,
             };
-            let blocked =
-                self.geometry
-                    .occluded_packet_culled(&shadow.packet, SHADOW_T_MAX, &shadow.cast, cull);
+            let blocked = self.geometry.occluded_packet_culled(
+                &shadow.packet,
+                SHADOW_T_MAX,
+                &shadow.cast,
+                cull,
+            );
             add_light(shadow, &blocked, lit, li.color * li.intensity, light);
         }
     }
