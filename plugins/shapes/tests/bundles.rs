@@ -130,3 +130,110 @@ proptest! {
         }
     }
 }
+
+/// Cones of directions from one origin: a tile's camera rays (`misses_cone`, planes and
+/// spheres), and segments from a box of points to one light (`misses_segments`, spheres).
+mod group_culls {
+    use super::*;
+    use raystage_core::{DirBox, Shape};
+
+    /// Directions `aim + spread * jitter` and their box.
+    fn cone(aim: DVec3, spread: f64, jitter: &[DVec3]) -> (Vec<DVec3>, DirBox) {
+        let dirs: Vec<DVec3> = jitter.iter().map(|j| aim + *j * spread).collect();
+        let lo = dirs.iter().fold(DVec3::INFINITY, |a, d| a.min(*d));
+        let hi = dirs.iter().fold(DVec3::NEG_INFINITY, |a, d| a.max(*d));
+        (dirs, DirBox::new(lo, hi))
+    }
+
+    proptest! {
+        /// A culled cone has no ray that hits; cones nearly parallel to the plane (the
+        /// threshold) come up often, and both outcomes occur (checked below).
+        #[test]
+        fn culled_cones_have_no_hits(
+            point in v3(),
+            normal in v3(),
+            origin in v3(),
+            aim in v3(),
+            along in -1e-6f64..1e-6,
+            spread in prop_oneof![Just(1e-9), Just(1e-3), Just(0.3)],
+            jitter in proptest::collection::vec(v3(), 2..24),
+            radius in 0.05f64..3.0,
+        ) {
+            prop_assume!(normal.length() > 0.1);
+            let plane = PlaneShape::try_new(&Plane { point, normal }).unwrap();
+            let n = plane.normal();
+            // Aim almost in the plane, nudged to either side by `along`.
+            let flat = aim - n * aim.dot(n) + n * along;
+            for aim in [aim, flat] {
+                let (dirs, bx) = cone(aim, spread, &jitter);
+                if plane.misses_cone(origin, &bx, f64::INFINITY) {
+                    for d in &dirs {
+                        let ray = Ray::new(origin, *d);
+                        prop_assert!(plane.intersect(&ray, f64::INFINITY).is_none(),
+                            "plane culled a cone with a hit: {:?}", ray);
+                    }
+                }
+                let sphere = Sphere { center: point, radius };
+                if sphere.misses_cone(origin, &bx, f64::INFINITY) {
+                    for d in &dirs {
+                        let ray = Ray::new(origin, *d);
+                        prop_assert!(sphere.intersect(&ray, f64::INFINITY).is_none(),
+                            "sphere culled a cone with a hit: {:?}", ray);
+                    }
+                }
+            }
+        }
+
+        /// Segments from a box of points to one light: culled only when no shadow ray hits
+        /// the sphere.
+        #[test]
+        fn culled_segments_have_no_occluders(
+            center in v3(),
+            radius in 0.05f64..3.0,
+            points in proptest::collection::vec(v3(), 1..24),
+            spread in prop_oneof![Just(1e-3), Just(0.1), Just(1.0)],
+            base in v3(),
+            light in v3(),
+        ) {
+            let sphere = Sphere { center, radius };
+            let pts: Vec<DVec3> = points.iter().map(|p| base + *p * spread).collect();
+            let lo = pts.iter().fold(DVec3::INFINITY, |a, d| a.min(*d));
+            let hi = pts.iter().fold(DVec3::NEG_INFINITY, |a, d| a.max(*d));
+            if sphere.misses_segments(&DirBox::new(lo, hi), &DirBox::new(light, light)) {
+                for p in &pts {
+                    let ray = Ray::new(*p, light - *p);
+                    prop_assert!(!sphere.occluded(&ray, 1.0 - 1e-9),
+                        "culled a shadow ray the sphere blocks: {:?}", ray);
+                }
+            }
+        }
+    }
+
+    /// Both outcomes of each cull occur on simple cases, so the properties above test
+    /// something.
+    #[test]
+    fn culls_cull_and_keep() {
+        let plane = PlaneShape::try_new(&Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        })
+        .unwrap();
+        let up = DirBox::new(DVec3::new(-0.1, -0.1, 0.5), DVec3::new(0.1, 0.1, 1.0));
+        let down = DirBox::new(DVec3::new(-0.1, -0.1, -1.0), DVec3::new(0.1, 0.1, -0.5));
+        let eye = DVec3::new(0.0, 0.0, 2.0);
+        assert!(plane.misses_cone(eye, &up, f64::INFINITY));
+        assert!(!plane.misses_cone(eye, &down, f64::INFINITY));
+        let sphere = Sphere {
+            center: DVec3::new(0.0, 0.0, -5.0),
+            radius: 1.0,
+        };
+        assert!(sphere.misses_cone(eye, &up, f64::INFINITY));
+        assert!(!sphere.misses_cone(eye, &down, f64::INFINITY));
+        let ground = DirBox::new(DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.0));
+        let light = DVec3::new(0.0, 0.0, -10.0);
+        let at = DirBox::new(light, light);
+        assert!(!sphere.misses_segments(&ground, &at));
+        let aside = DVec3::new(20.0, 0.0, -10.0);
+        assert!(sphere.misses_segments(&ground, &DirBox::new(aside, aside)));
+    }
+}
