@@ -269,9 +269,11 @@ impl SampleCursor {
     /// Moves past `n` samples.
     #[inline]
     fn skip(&mut self, n: usize) {
-        let k = self.s as usize + n;
-        let spp = self.spp as usize;
-        (self.i, self.s) = (self.i + k / spp, (k % spp) as u32);
+        // No division: a bundle spans few pixels unless they have few samples.
+        self.s += n as u32;
+        while self.s >= self.spp {
+            (self.i, self.s) = (self.i + 1, self.s - self.spp);
+        }
     }
 
     /// The next sample's pixel (in the tile) and local sample index.
@@ -322,13 +324,20 @@ impl SampleOut<'_> {
     #[inline]
     fn push_lanes(&mut self, col: &raystage_core::Lanes3, n: usize, counters: &mut Counters) {
         debug_assert!(!self.capturing());
-        for l in 0..n {
-            let c = Rgb::new(col[0][l], col[1][l], col[2][l]);
-            let ok = c.is_finite();
-            counters.nonfinite_dropped += u64::from(!ok);
-            self.samples.push(if ok { c } else { Rgb::ZERO });
-            self.valid.push(ok);
+        let mut ok = [false; raystage_core::LANES];
+        for (l, ok) in ok.iter_mut().enumerate() {
+            *ok = col[0][l].is_finite() & col[1][l].is_finite() & col[2][l].is_finite();
         }
+        let ok = &ok[..n];
+        counters.nonfinite_dropped += ok.iter().filter(|&&x| !x).count() as u64;
+        self.samples.extend(ok.iter().enumerate().map(|(l, &ok)| {
+            if ok {
+                Rgb::new(col[0][l], col[1][l], col[2][l])
+            } else {
+                Rgb::ZERO
+            }
+        }));
+        self.valid.extend_from_slice(ok);
     }
 
     /// Finishes the sample just written into [`SampleOut::slot`], which took `light_samples`

@@ -161,8 +161,42 @@ fn materials_lanes(
     own: &mut Lanes3,
 ) {
     let last = cols.len() - 1;
+    let mut hit = [false; LANES];
     for l in 0..LANES {
-        let hit = alive[l] & hits.found[l];
+        hit[l] = alive[l] & hits.found[l];
+    }
+    // The common case, every hit lane on one object: its row once, the lanes splatted.
+    let first = hits.object[hit.iter().position(|&h| h).unwrap_or(0)];
+    let mut one = true;
+    for l in 0..LANES {
+        one &= !hit[l] | (hits.object[l] == first);
+    }
+    if one {
+        let o = (first as usize).min(last);
+        let (flags, reflection) = (cols.flags[o], cols.reflection[o]);
+        let texture = cols.texture[o];
+        let colour = [cols.color[0][o], cols.color[1][o], cols.color[2][o]];
+        let textured = flags & MaterialColumns::TEXTURED != 0;
+        let shows_own = flags & MaterialColumns::OWN != 0;
+        let unlit = flags & MaterialColumns::UNLIT != 0;
+        for l in 0..LANES {
+            let shows = hit[l] & shows_own;
+            m.hit[l] = hit[l];
+            m.own[l] = shows;
+            m.unlit[l] = unlit;
+            m.reflection[l] = reflection;
+            m.reflects[l] = hit[l] & bounce & (reflection > 0.0);
+            m.textured[l] = shows & textured;
+            m.texture[l] = texture;
+            uv[l] = hit[l] & textured;
+            for (c, own) in own.iter_mut().enumerate() {
+                own[l] = if shows & !textured { colour[c] } else { own[l] };
+            }
+        }
+        return;
+    }
+    for l in 0..LANES {
+        let hit = hit[l];
         let o = if hit {
             (hits.object[l] as usize).min(last)
         } else {
