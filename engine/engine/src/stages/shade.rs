@@ -497,7 +497,7 @@ impl Shader<'_> {
             }
             col = c * l;
         }
-        self.secondary(ray.dir, &s, m, depth, col, st)
+        self.secondary(ray, &s, m, depth, col, st)
     }
 
     /// The hit's surface data (texture coordinates only where material `m`'s texture reads
@@ -529,7 +529,7 @@ impl Shader<'_> {
     #[inline]
     fn secondary(
         &self,
-        d: DVec3,
+        ray: &Ray,
         s: &SurfaceHit,
         m: &Material,
         depth: u32,
@@ -537,6 +537,7 @@ impl Shader<'_> {
         st: &mut SampleState<'_>,
     ) -> Rgb {
         let surface = &m.surface;
+        let d = ray.dir;
         if depth > 0 && surface.reflection > 0.0 && st.take_ray() {
             let r = d - 2.0 * d.dot(s.n) * s.n;
             st.counters.reflection_rays += 1;

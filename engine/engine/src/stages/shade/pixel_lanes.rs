@@ -6,7 +6,8 @@
 
 use raystage_core::sampler::PixelSampler;
 use raystage_core::{
-    BundleHits, DirBox, LANES, LaneHits, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
+    BundleHits, DVec3, DirBox, LANES, LaneHits, LaneMask, Lanes3, Ray, RayBundle, RayPacket, Rgb,
+    SurfaceLanes,
 };
 
 use super::level_lanes::{
@@ -294,14 +295,9 @@ impl Shader<'_> {
                 rays_left: RAY_BUDGET,
             };
             let surf = scratch.surf.get(l);
-            *c = self.secondary(
-                v(&scratch.primary_dirs),
-                &surf,
-                m,
-                recursion,
-                at(0),
-                &mut st,
-            );
+            // Only the direction is read (the origin is never used by the bounces).
+            let ray = Ray::new(DVec3::ZERO, v(&scratch.primary_dirs));
+            *c = self.secondary(&ray, &surf, m, recursion, at(0), &mut st);
             let deepest = st.deepest;
             let bounces = counters.light_samples - before;
             out.finish(deepest, direct, taken[l] + bounces, counters);
