@@ -246,12 +246,12 @@ impl Shape for Sphere {
         }
     }
 
-    /// The packet cull's capsule ([`Sphere::packet_misses`]) for a whole group of segments.
+    /// The packet cull's capsule test (the one `occluded_packet` runs) for a whole group of segments.
     fn misses_segments(&self, from: &DirBox, to: &DirBox) -> bool {
         self.capsule_misses(from, to)
     }
 
-    /// The bundle cull ([`Sphere::bundle_misses`]) for a whole cone of rays.
+    /// The bundle cone test (the one `intersect_bundle` runs) for a whole cone of rays.
     fn misses_cone(&self, origin: DVec3, dirs: &DirBox, t_max: f64) -> bool {
         self.cone_misses(origin, dirs, t_max)
     }
