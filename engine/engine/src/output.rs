@@ -24,37 +24,83 @@ pub struct Quantized {
 #[must_use]
 pub fn quantize_dither(film: &Film, levels: u32) -> Quantized {
     let (w, h) = (film.width as usize, film.height as usize);
-    let d = f64::from(levels);
-    let max = d - 1.0;
     let mut data = vec![0u16; w * h * 3];
-    // Two rows of pending error per channel are enough for raster-order diffusion.
-    let mut cur = vec![0.0f64; (w + 2) * 3];
-    let mut next = vec![0.0f64; (w + 2) * 3];
-    for y in 0..h {
-        for x in 0..w {
-            let c = film.pixels[y * w + x];
-            for ch in 0..3 {
-                let v = c[ch];
-                let v = if v.is_finite() { v * d } else { 0.0 };
-                let e = cur[(x + 1) * 3 + ch];
-                let clamped = (v + e).clamp(0.0, max);
-                let q = clamped.floor();
-                data[(y * w + x) * 3 + ch] = q as u16;
-                let err = clamped - q;
-                cur[(x + 2) * 3 + ch] += err * 7.0 / 16.0;
-                next[x * 3 + ch] += err * 3.0 / 16.0;
-                next[(x + 1) * 3 + ch] += err * 5.0 / 16.0;
-                next[(x + 2) * 3 + ch] += err * 1.0 / 16.0;
+    let q = Dither {
+        film,
+        d: f64::from(levels),
+        w,
+    };
+    // Pending error of rows y, y + 1 and y + 2, per channel.
+    let mut rows = [
+        vec![0.0f64; (w + 2) * 3],
+        vec![0.0f64; (w + 2) * 3],
+        vec![0.0f64; (w + 2) * 3],
+    ];
+    let mut y = 0;
+    while y < h {
+        let [e0, e1, e2] = &mut rows;
+        if y + 1 < h {
+            // Two rows at once, the second two pixels behind: pixel (x, y + 1) needs the
+            // errors of (x - 1..=x + 1, y), and every slot still receives its additions in
+            // raster order, so the result is the one-row loop's, bit for bit. The two error
+            // chains overlap in the CPU (the one-row loop waits on one at a time).
+            for x in 0..w + 2 {
+                if x < w {
+                    q.pixel(&mut data, y, x, e0, e1);
+                }
+                if x >= 2 {
+                    q.pixel(&mut data, y + 1, x - 2, e1, e2);
+                }
             }
+            std::mem::swap(e0, e2);
+            e1.iter_mut().for_each(|v| *v = 0.0);
+            e2.iter_mut().for_each(|v| *v = 0.0);
+            y += 2;
+        } else {
+            for x in 0..w {
+                q.pixel(&mut data, y, x, e0, e1);
+            }
+            y += 1;
         }
-        std::mem::swap(&mut cur, &mut next);
-        next.iter_mut().for_each(|v| *v = 0.0);
     }
     Quantized {
         width: film.width,
         height: film.height,
         levels,
         data,
+    }
+}
+
+/// One quantisation's constants.
+struct Dither<'a> {
+    film: &'a Film,
+    d: f64,
+    w: usize,
+}
+
+impl Dither<'_> {
+    /// Quantises pixel `(x, y)` with its pending error in `cur` and diffuses the rest to
+    /// `cur` (right) and `next` (the row below).
+    #[inline(always)]
+    fn pixel(&self, data: &mut [u16], y: usize, x: usize, cur: &mut [f64], next: &mut [f64]) {
+        let (d, w) = (self.d, self.w);
+        let max = d - 1.0;
+        let c = self.film.pixels[y * w + x];
+        for ch in 0..3 {
+            let v = c[ch];
+            let v = if v.is_finite() { v * d } else { 0.0 };
+            let e = cur[(x + 1) * 3 + ch];
+            let clamped = (v + e).clamp(0.0, max);
+            // `floor` of a value in `[0, max]` is its truncation: a conversion instruction,
+            // where `f64::floor` is a libm call on the baseline x86-64 target.
+            let q = clamped as u64 as f64;
+            data[(y * w + x) * 3 + ch] = q as u16;
+            let err = clamped - q;
+            cur[(x + 2) * 3 + ch] += err * 7.0 / 16.0;
+            next[x * 3 + ch] += err * 3.0 / 16.0;
+            next[(x + 1) * 3 + ch] += err * 5.0 / 16.0;
+            next[(x + 2) * 3 + ch] += err * 1.0 / 16.0;
+        }
     }
 }
 
@@ -178,6 +224,68 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 mod tests {
     use super::*;
     use raystage_core::Rgb;
+
+    /// The one-row Floyd-Steinberg loop: the reference of the two-row one.
+    fn quantize_dither_one_row(film: &Film, levels: u32) -> Vec<u16> {
+        let (w, h) = (film.width as usize, film.height as usize);
+        let d = f64::from(levels);
+        let max = d - 1.0;
+        let mut data = vec![0u16; w * h * 3];
+        let mut cur = vec![0.0f64; (w + 2) * 3];
+        let mut next = vec![0.0f64; (w + 2) * 3];
+        for y in 0..h {
+            for x in 0..w {
+                let c = film.pixels[y * w + x];
+                for ch in 0..3 {
+                    let v = c[ch];
+                    let v = if v.is_finite() { v * d } else { 0.0 };
+                    let e = cur[(x + 1) * 3 + ch];
+                    let clamped = (v + e).clamp(0.0, max);
+                    let q = clamped.floor();
+                    data[(y * w + x) * 3 + ch] = q as u16;
+                    let err = clamped - q;
+                    cur[(x + 2) * 3 + ch] += err * 7.0 / 16.0;
+                    next[x * 3 + ch] += err * 3.0 / 16.0;
+                    next[(x + 1) * 3 + ch] += err * 5.0 / 16.0;
+                    next[(x + 2) * 3 + ch] += err * 1.0 / 16.0;
+                }
+            }
+            std::mem::swap(&mut cur, &mut next);
+            next.iter_mut().for_each(|v| *v = 0.0);
+        }
+        data
+    }
+
+    #[test]
+    fn two_row_dithering_equals_one_row() {
+        let mut state = 0x1234_5678_u64;
+        let mut next = || {
+            state = crate::output::tests::lcg(state);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (w, h) in [(1, 1), (1, 5), (2, 3), (3, 2), (17, 9), (64, 33)] {
+            let mut film = Film::new(w, h);
+            for (i, p) in film.pixels.iter_mut().enumerate() {
+                *p = match i % 11 {
+                    0 => Rgb::new(f64::NAN, 2.0, -1.0),
+                    1 => Rgb::new(f64::INFINITY, 0.5, 1e-300),
+                    _ => Rgb::new(next(), next() * 1.2 - 0.1, next()),
+                };
+            }
+            for levels in [2, 7, 256, 4096] {
+                assert_eq!(
+                    quantize_dither(&film, levels).data,
+                    quantize_dither_one_row(&film, levels),
+                    "{w}x{h}, {levels} levels"
+                );
+            }
+        }
+    }
+
+    pub(super) fn lcg(s: u64) -> u64 {
+        s.wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407)
+    }
 
     #[test]
     fn dithering_preserves_mean_of_flat_grey() {
