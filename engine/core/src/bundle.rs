@@ -190,9 +190,7 @@ pub fn common_dir_box(bundles: &[RayBundle]) -> Option<(DVec3, DirBox)> {
     }
     let mut lo = [[f64::INFINITY; LANES]; 3];
     let mut hi = [[f64::NEG_INFINITY; LANES]; 3];
-    for b in bundles {
-        widen(b, &mut lo, &mut hi);
-    }
+    widen(bundles, &mut lo, &mut hi);
     let keep = [true; LANES];
     let (lx, _) = masked_min_max(&lo[0], &keep);
     let (ly, _) = masked_min_max(&lo[1], &keep);
@@ -208,27 +206,30 @@ pub fn common_dir_box(bundles: &[RayBundle]) -> Option<(DVec3, DirBox)> {
 
 crate::simd_dispatch!(
     /// [`widen_lanes`] compiled for the widest SIMD the CPU has.
-    fn widen(b: &RayBundle, lo: &mut [[f64; LANES]; 3], hi: &mut [[f64; LANES]; 3]) => widen_lanes
+    fn widen(bundles: &[RayBundle], lo: &mut Lanes3, hi: &mut Lanes3) => widen_lanes
 );
 
-/// Lane-wise `lo = min(lo, d)`, `hi = max(hi, d)` over the bundle's rays below its length.
+/// Lane-wise `lo = min(lo, d)`, `hi = max(hi, d)` over every bundle's rays below its length
+/// (one call for all: a call per bundle cost more than its lanes).
 #[inline(always)]
-fn widen_lanes(b: &RayBundle, lo: &mut [[f64; LANES]; 3], hi: &mut [[f64; LANES]; 3]) {
-    let dirs = [&b.x, &b.y, &b.z];
-    for (axis, d) in dirs.iter().enumerate() {
-        for l in 0..LANES {
-            let inside = l < b.len;
-            let v = d[l];
-            lo[axis][l] = if inside {
-                lo[axis][l].min(v)
-            } else {
-                lo[axis][l]
-            };
-            hi[axis][l] = if inside {
-                hi[axis][l].max(v)
-            } else {
-                hi[axis][l]
-            };
+fn widen_lanes(bundles: &[RayBundle], lo: &mut Lanes3, hi: &mut Lanes3) {
+    for b in bundles {
+        let dirs = [&b.x, &b.y, &b.z];
+        for (axis, d) in dirs.iter().enumerate() {
+            for l in 0..LANES {
+                let inside = l < b.len;
+                let v = d[l];
+                lo[axis][l] = if inside {
+                    lo[axis][l].min(v)
+                } else {
+                    lo[axis][l]
+                };
+                hi[axis][l] = if inside {
+                    hi[axis][l].max(v)
+                } else {
+                    hi[axis][l]
+                };
+            }
         }
     }
 }

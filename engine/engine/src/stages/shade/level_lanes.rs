@@ -286,11 +286,7 @@ fn level_colours_lanes(
 pub(super) fn hit_point_box(bundles: &[RayBundle], hits: &[BundleHits]) -> Option<DirBox> {
     let mut lo = [[f64::INFINITY; LANES]; 3];
     let mut hi = [[f64::NEG_INFINITY; LANES]; 3];
-    for (b, h) in bundles.iter().zip(hits) {
-        if raystage_core::bundle::any_set(&h.found) {
-            widen_points(b, h, &mut lo, &mut hi);
-        }
-    }
+    widen_points(bundles, hits, &mut lo, &mut hi);
     let fold = |a: &[f64; LANES], min: bool| {
         a.iter()
             .copied()
@@ -312,12 +308,30 @@ pub(super) fn hit_point_box(bundles: &[RayBundle], hits: &[BundleHits]) -> Optio
 
 raystage_core::simd_dispatch!(
     /// [`widen_points_lanes`] compiled for the widest SIMD the CPU has.
-    fn widen_points(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut Lanes3) => widen_points_lanes
+    fn widen_points(
+        bundles: &[RayBundle],
+        hits: &[BundleHits],
+        lo: &mut Lanes3,
+        hi: &mut Lanes3,
+    ) => widen_points_lanes
 );
 
-/// Lane-wise `lo = min(lo, p)`, `hi = max(hi, p)` over the hit points of the hit lanes.
+/// Lane-wise `lo = min(lo, p)`, `hi = max(hi, p)` over the hit points of every bundle's
+/// hit lanes (one call for all bundles).
 #[inline(always)]
-fn widen_points_lanes(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut Lanes3) {
+fn widen_points_lanes(
+    bundles: &[RayBundle],
+    hits: &[BundleHits],
+    lo: &mut Lanes3,
+    hi: &mut Lanes3,
+) {
+    for (b, h) in bundles.iter().zip(hits) {
+        widen_bundle_points(b, h, lo, hi);
+    }
+}
+
+#[inline(always)]
+fn widen_bundle_points(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut Lanes3) {
     let o = b.origin;
     for l in 0..LANES {
         let p = o + DVec3::new(b.x[l], b.y[l], b.z[l]) * h.t[l];
