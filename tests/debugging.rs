@@ -401,6 +401,32 @@ fn lane_shading_equals_per_sample_shading() {
     }
 }
 
+/// Renders `name` at `1 / shrink` of its size, with `tweak` applied to its settings, with
+/// and without the lane path (capture on): `[lanes, per-sample]` results.
+fn lanes_and_reference(
+    name: &str,
+    shrink: u32,
+    tweak: impl Fn(&mut raystage_core::RenderSettings),
+) -> [(Film, FrameCapture, Counters); 2] {
+    [false, true].map(|per_sample_shading| {
+        let mut e = engine_with(&scene(name));
+        e.settings_mut().output = None;
+        let s = e.settings_mut();
+        s.width = (s.width / shrink).max(8);
+        s.height = (s.height / shrink).max(6);
+        tweak(s);
+        e.set_modes(Modes {
+            per_sample_shading,
+            capture: true,
+            ..Modes::default()
+        });
+        let report = e.run().unwrap();
+        let film = e.resources().get::<Film>().unwrap().clone();
+        let capture = e.resources().get::<FrameCapture>().unwrap().clone();
+        (film, capture, report.counters)
+    })
+}
+
 /// Bundles of camera rays that span pixels (9 and 3 samples per pixel: not multiples of the
 /// 16 lanes) give each pixel its own samples: the image and every capture buffer (per-pixel
 /// light samples, deepest bounce, primary lighting) equal the per-sample path's.
@@ -411,25 +437,10 @@ fn bundles_spanning_pixels_keep_each_pixel_its_samples() {
         ("spheres.ron", 3),
         ("soft-shadows.ron", 9),
     ] {
-        let render = |per_sample_shading: bool| {
-            let mut e = engine_with(&scene(name));
-            e.settings_mut().output = None;
-            let s = e.settings_mut();
-            s.width = (s.width / 8).max(8);
-            s.height = (s.height / 8).max(6);
+        let [(film, capture, _), (ref_film, ref_capture, _)] = lanes_and_reference(name, 8, |s| {
             s.sample_method = raystage_core::SampleMethod::Random;
             s.samples = Some(samples);
-            e.set_modes(Modes {
-                per_sample_shading,
-                capture: true,
-                ..Modes::default()
-            });
-            e.run().unwrap();
-            let film = e.resources().get::<Film>().unwrap().clone();
-            let capture = e.resources().get::<FrameCapture>().unwrap().clone();
-            (film, capture)
-        };
-        let ((film, capture), (ref_film, ref_capture)) = (render(false), render(true));
+        });
         assert!(film == ref_film, "{name}: the lane path changed the image");
         assert_eq!(capture, ref_capture, "{name}: capture buffers differ");
         let b = &capture.buffers;
@@ -450,24 +461,7 @@ fn lane_bounces_equal_per_sample_bounces() {
     let mut second_bounces = false;
     for name in ["spheres.ron", "legacy/scene2.ron", "legacy/scene3.ron"] {
         for recursion in [2, 5, 40] {
-            let render = |per_sample_shading: bool| {
-                let mut e = engine_with(&scene(name));
-                e.settings_mut().output = None;
-                let s = e.settings_mut();
-                s.width = (s.width / 8).max(8);
-                s.height = (s.height / 8).max(6);
-                s.recursion = recursion;
-                e.set_modes(Modes {
-                    per_sample_shading,
-                    capture: true,
-                    ..Modes::default()
-                });
-                let report = e.run().unwrap();
-                let film = e.resources().get::<Film>().unwrap().clone();
-                let capture = e.resources().get::<FrameCapture>().unwrap().clone();
-                (film, capture, report.counters)
-            };
-            let (lanes, reference) = (render(false), render(true));
+            let [lanes, reference] = lanes_and_reference(name, 8, |s| s.recursion = recursion);
             assert!(
                 lanes.0 == reference.0,
                 "{name} at {recursion}: the image differs"

@@ -234,6 +234,24 @@ fn widen_lanes(bundles: &[RayBundle], lo: &mut Lanes3, hi: &mut Lanes3) {
     }
 }
 
+/// Calls `f(k, lanes with key k)` for each distinct `key` among the set lanes of `lanes`, in
+/// order of first appearance (a bundle's hits mostly share one table, primitive or texture:
+/// one call then).
+#[inline]
+pub fn for_each_group(lanes: &LaneMask, key: &[u32; LANES], mut f: impl FnMut(u32, &LaneMask)) {
+    let mut left = *lanes;
+    while let Some(first) = left.iter().position(|&x| x) {
+        let k = key[first];
+        let mut these = [false; LANES];
+        for l in 0..LANES {
+            let same = key[l] == k;
+            these[l] = left[l] & same;
+            left[l] &= !same;
+        }
+        f(k, &these);
+    }
+}
+
 /// Up to [`LANES`] rays with their own origins (the shadow rays of one pixel's samples toward
 /// one point light), origins and directions stored as structures of arrays.
 #[derive(Clone, Debug)]

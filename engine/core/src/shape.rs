@@ -304,19 +304,15 @@ pub trait ShapeSet: Send + Sync {
         scratch: &mut LaneHits,
     ) {
         let _ = scratch;
-        for l in 0..bundle.len() {
-            if !active[l] {
-                continue;
-            }
-            let limit = if best.found[l] {
-                next_up(best.t[l])
-            } else {
-                t_max
-            };
-            if let Some((prim, h)) = self.closest(&bundle.ray(l), limit) {
-                best.offer(l, t_max, set, prim, self.object(prim), &h);
-            }
-        }
+        closest_each(
+            self,
+            bundle.len(),
+            |l| bundle.ray(l),
+            set,
+            t_max,
+            active,
+            best,
+        );
     }
 
     /// [`ShapeSet::closest_bundle`] for a packet (own origins). The default asks
@@ -332,19 +328,15 @@ pub trait ShapeSet: Send + Sync {
         scratch: &mut LaneHits,
     ) {
         let _ = scratch;
-        for l in 0..packet.len() {
-            if !active[l] {
-                continue;
-            }
-            let limit = if best.found[l] {
-                next_up(best.t[l])
-            } else {
-                t_max
-            };
-            if let Some((prim, h)) = self.closest(&packet.ray(l), limit) {
-                best.offer(l, t_max, set, prim, self.object(prim), &h);
-            }
-        }
+        closest_each(
+            self,
+            packet.len(),
+            |l| packet.ray(l),
+            set,
+            t_max,
+            active,
+            best,
+        );
     }
 }
 
@@ -447,6 +439,33 @@ impl BundleHits {
             self.prim[l] = if take { prim } else { self.prim[l] };
             self.param[l] = if take { hits.param[l] } else { self.param[l] };
             self.sub[l] = if take { hits.sub[l] } else { self.sub[l] };
+        }
+    }
+}
+
+/// The per-ray default of the batched closest-hit queries: each `active` lane `l < len`
+/// offers `set.closest(ray(l))` (below its best so far) to `best`.
+#[inline]
+fn closest_each<T: ShapeSet + ?Sized>(
+    table: &T,
+    len: usize,
+    ray: impl Fn(usize) -> Ray,
+    set: u32,
+    t_max: f64,
+    active: &LaneMask,
+    best: &mut BundleHits,
+) {
+    for l in 0..len {
+        if !active[l] {
+            continue;
+        }
+        let limit = if best.found[l] {
+            next_up(best.t[l])
+        } else {
+            t_max
+        };
+        if let Some((prim, h)) = table.closest(&ray(l), limit) {
+            best.offer(l, t_max, set, prim, table.object(prim), &h);
         }
     }
 }
@@ -564,17 +583,9 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         out: &mut SurfaceLanes,
     ) {
         // Primitive by primitive (a pixel's lanes mostly hit one).
-        let mut left = *lanes;
-        while let Some(first) = left.iter().position(|&x| x) {
-            let prim = hits.prim[first];
-            let mut these = [false; LANES];
-            for l in 0..LANES {
-                let same = hits.prim[l] == prim;
-                these[l] = left[l] & same;
-                left[l] &= !same;
-            }
-            self.shapes[prim as usize].surface_lanes(packet, hits, &these, uv, out);
-        }
+        crate::bundle::for_each_group(lanes, &hits.prim, |prim, these| {
+            self.shapes[prim as usize].surface_lanes(packet, hits, these, uv, out);
+        });
     }
     fn bounds(&self, prim: u32) -> Option<Aabb> {
         self.shapes[prim as usize].bounds()
@@ -662,14 +673,9 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         best: &mut BundleHits,
         scratch: &mut LaneHits,
     ) {
-        let hits = scratch;
-        for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
+        self.merge_each(set, t_max, active, best, scratch, |shape, hits| {
             shape.intersect_bundle(bundle, t_max, hits);
-            // A culled or missed bundle (the common case) has nothing to merge.
-            if crate::bundle::any_set(&hits.hit) {
-                best.merge(hits, active, t_max, set, i as u32, object);
-            }
-        }
+        });
     }
 
     fn closest_packet(
@@ -681,9 +687,27 @@ impl<S: Shape> ShapeSet for ShapeTable<S> {
         best: &mut BundleHits,
         scratch: &mut LaneHits,
     ) {
-        let hits = scratch;
-        for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
+        self.merge_each(set, t_max, active, best, scratch, |shape, hits| {
             shape.intersect_packet(packet, t_max, hits);
+        });
+    }
+}
+
+impl<S: Shape> ShapeTable<S> {
+    /// Each primitive's lane hits (`test` writes them into `hits`) merged into `best`.
+    #[inline(always)]
+    fn merge_each(
+        &self,
+        set: u32,
+        t_max: f64,
+        active: &LaneMask,
+        best: &mut BundleHits,
+        hits: &mut LaneHits,
+        test: impl Fn(&S, &mut LaneHits),
+    ) {
+        for (i, (shape, &object)) in self.shapes.iter().zip(&self.objects).enumerate() {
+            test(shape, hits);
+            // A culled or missed group (the common case) has nothing to merge.
             if crate::bundle::any_set(&hits.hit) {
                 best.merge(hits, active, t_max, set, i as u32, object);
             }

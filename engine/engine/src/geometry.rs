@@ -3,7 +3,7 @@
 
 mod batched;
 
-pub use batched::{TableCull, split_lanes};
+pub use batched::TableCull;
 
 use raystage_core::shape::{better, next_up};
 use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit, TraversalCost};

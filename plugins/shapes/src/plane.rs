@@ -274,17 +274,23 @@ raystage_core::simd_dispatch!(
 #[inline(always)]
 fn plane_packet_lanes(pl: &PlaneShape, p: &RayPacket, t_max: f64, done: &mut LaneMask) {
     let len = p.len();
-    let (n, point) = (pl.n, pl.point);
-    let (n_abs, point_abs) = (n.abs(), point.abs());
-    for l in 0..LANES {
-        let origin = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
-        let denom = DVec3::new(p.x[l], p.y[l], p.z[l]).dot(n);
-        let num = (point - origin).dot(n);
-        let num_err = gamma(4) * (point_abs + origin.abs()).dot(n_abs);
-        let t = num / denom;
-        let hit = ((num > 0.0) == (denom > 0.0)) & (num.abs() > num_err) & (t > 0.0) & (t < t_max);
-        done[l] |= hit & (l < len);
+    for (l, done) in done.iter_mut().enumerate() {
+        let (hit, _) = plane_lane(pl, p, l, t_max);
+        *done |= hit & (l < len);
     }
+}
+
+/// [`PlaneShape::intersect`]'s tests and `t` for lane `l` of a packet, branch-free.
+#[inline(always)]
+fn plane_lane(pl: &PlaneShape, p: &RayPacket, l: usize, t_max: f64) -> (bool, f64) {
+    let (n, point) = (pl.n, pl.point);
+    let origin = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
+    let denom = DVec3::new(p.x[l], p.y[l], p.z[l]).dot(n);
+    let num = (point - origin).dot(n);
+    let num_err = gamma(4) * (point.abs() + origin.abs()).dot(n.abs());
+    let t = num / denom;
+    let hit = ((num > 0.0) == (denom > 0.0)) & (num.abs() > num_err) & (t > 0.0) & (t < t_max);
+    (hit, t)
 }
 
 raystage_core::simd_dispatch!(
@@ -296,15 +302,8 @@ raystage_core::simd_dispatch!(
 #[inline(always)]
 fn plane_packet_hits_lanes(pl: &PlaneShape, p: &RayPacket, t_max: f64, out: &mut LaneHits) {
     let len = p.len();
-    let (n, point) = (pl.n, pl.point);
-    let (n_abs, point_abs) = (n.abs(), point.abs());
     for l in 0..LANES {
-        let origin = DVec3::new(p.ox[l], p.oy[l], p.oz[l]);
-        let denom = DVec3::new(p.x[l], p.y[l], p.z[l]).dot(n);
-        let num = (point - origin).dot(n);
-        let num_err = gamma(4) * (point_abs + origin.abs()).dot(n_abs);
-        let t = num / denom;
-        let hit = ((num > 0.0) == (denom > 0.0)) & (num.abs() > num_err) & (t > 0.0) & (t < t_max);
+        let (hit, t) = plane_lane(pl, p, l, t_max);
         out.hit[l] = hit & (l < len);
         out.t[l] = t;
     }

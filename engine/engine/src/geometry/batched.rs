@@ -285,28 +285,10 @@ impl SceneGeometry {
         uv: &LaneMask,
         out: &mut SurfaceLanes,
     ) {
-        let mut left = *lanes;
-        while let Some(first) = left.iter().position(|&x| x) {
-            let set = hits.set[first];
-            let (these, rest) = split_lanes(&left, &hits.set, set);
-            self.sets[set as usize].surface_packet(packet, hits, &these, uv, out);
-            left = rest;
-        }
+        raystage_core::bundle::for_each_group(lanes, &hits.set, |set, these| {
+            self.sets[set as usize].surface_packet(packet, hits, these, uv, out);
+        });
     }
-}
-
-/// The lanes of `left` whose `key` is `k`, and the others of `left`.
-#[inline(always)]
-#[must_use]
-pub fn split_lanes(left: &LaneMask, key: &[u32; LANES], k: u32) -> (LaneMask, LaneMask) {
-    let mut these = [false; LANES];
-    let mut rest = [false; LANES];
-    for l in 0..LANES {
-        let same = key[l] == k;
-        these[l] = left[l] & same;
-        rest[l] = left[l] & !same;
-    }
-    (these, rest)
 }
 
 raystage_core::simd_dispatch!(

@@ -333,14 +333,11 @@ impl Shader<'_> {
         let m = &scratch.mats;
         self.geometry
             .surface_packet(&scratch.rays, hits, &m.hit, &uv, &mut scratch.surf);
-        let mut left = m.textured;
-        while let Some(first) = left.iter().position(|&x| x) {
-            let t = m.texture[first];
-            let (these, rest) = crate::geometry::split_lanes(&left, &m.texture, t);
-            left = rest;
+        let (surf, own) = (&scratch.surf, &mut scratch.own);
+        raystage_core::bundle::for_each_group(&m.textured, &m.texture, |t, these| {
             counters.texture_lookups += these.iter().filter(|&&x| x).count() as u64;
-            self.shading.textures[t as usize].eval_lanes(&scratch.surf, &these, &mut scratch.own);
-        }
+            self.shading.textures[t as usize].eval_lanes(surf, these, own);
+        });
     }
 
     /// The lighting of the `lit` lanes into `scratch.light`: [`Shader::light_sample`]'s
