@@ -94,18 +94,6 @@ impl RayBundle {
         self.bounds = Some(DirBox::new(lo, hi));
     }
 
-    /// The bundle of `rays` (1 to [`LANES`] of them) if they all start at the same point (bit
-    /// for bit), else `None`. Lanes are filled in SIMD (vector stores: the shapes' vector loads of
-    /// them then forward, where lane-by-lane scalar stores stalled them).
-    #[must_use]
-    pub fn try_from_rays(rays: &[Ray]) -> Option<Self> {
-        if rays.is_empty() || rays.len() > LANES {
-            return None;
-        }
-        let mut b = Self::new(rays[0].origin, rays.len());
-        fill_from_rays(rays, &mut b).then_some(b)
-    }
-
     /// A bundle from a list of directions (at most [`LANES`]).
     #[must_use]
     pub fn from_dirs(origin: DVec3, dirs: &[DVec3]) -> Self {
@@ -410,31 +398,6 @@ pub fn all_below(mask: &LaneMask, len: usize) -> bool {
     v & want == want
 }
 
-crate::simd_dispatch!(
-    /// [`fill_from_rays_lanes`] compiled for the widest SIMD the CPU has.
-    fn fill_from_rays(rays: &[Ray], b: &mut RayBundle) -> bool => fill_from_rays_lanes
-);
-
-/// Copies the directions of `rays` (1 to `LANES`; lanes past them repeat the last ray) into
-/// `b`; whether every origin equals `b.origin`.
-#[inline(always)]
-fn fill_from_rays_lanes(rays: &[Ray], b: &mut RayBundle) -> bool {
-    let last = rays.len() - 1;
-    let o = b.origin;
-    let mut same = [false; LANES];
-    for l in 0..LANES {
-        let r = &rays[l.min(last)];
-        b.x[l] = r.dir.x;
-        b.y[l] = r.dir.y;
-        b.z[l] = r.dir.z;
-        // Bit for bit (0.0 and -0.0 are different origins to the arithmetic).
-        same[l] = (r.origin.x.to_bits() == o.x.to_bits())
-            & (r.origin.y.to_bits() == o.y.to_bits())
-            & (r.origin.z.to_bits() == o.z.to_bits());
-    }
-    same.iter().all(|&s| s)
-}
-
 /// The lanes below `len`.
 #[inline(always)]
 fn below(len: usize) -> LaneMask {
@@ -484,27 +447,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn bundles_from_rays_need_one_origin_bit_for_bit() {
+    fn common_dir_box_needs_one_origin_bit_for_bit_and_bounds_every_ray() {
         let o = DVec3::new(1.0, 0.0, -2.0);
-        let rays: Vec<Ray> = (0..LANES)
-            .map(|i| Ray::new(o, DVec3::new(i as f64, 1.0, -(i as f64))))
+        let dirs: Vec<DVec3> = (0..LANES + 5)
+            .map(|i| DVec3::new(i as f64 + 1.0, 2.0 + i as f64 * 0.5, -(i as f64) - 1.0))
             .collect();
-        for n in [1, 5, LANES] {
-            let b = RayBundle::try_from_rays(&rays[..n]).expect("one origin");
-            assert_eq!((b.origin, b.len()), (o, n));
-            for (l, r) in rays[..n].iter().enumerate() {
-                assert_eq!(b.dir(l), r.dir);
-            }
-        }
-        let mut mixed = rays.clone();
-        mixed[7].origin.y = -0.0; // equal as a number, not as bits
-        assert!(RayBundle::try_from_rays(&mixed).is_none());
-        assert!(RayBundle::try_from_rays(&mixed[..7]).is_some());
-        mixed[3].origin.x = f64::NAN;
-        assert!(RayBundle::try_from_rays(&mixed[..7]).is_none());
-        assert!(RayBundle::try_from_rays(&[]).is_none());
-        let too_many: Vec<Ray> = rays.iter().chain(&rays[..1]).copied().collect();
-        assert!(RayBundle::try_from_rays(&too_many).is_none());
+        let a = RayBundle::from_dirs(o, &dirs[..LANES]);
+        let b = RayBundle::from_dirs(o, &dirs[LANES..]);
+        let (origin, bx) = common_dir_box(&[a.clone(), b.clone()]).expect("one origin");
+        assert_eq!(origin, o);
+        let lo = dirs.iter().fold(DVec3::INFINITY, |m, d| m.min(*d));
+        let hi = dirs.iter().fold(DVec3::NEG_INFINITY, |m, d| m.max(*d));
+        assert_eq!(
+            (bx.lo, bx.hi),
+            (lo, hi),
+            "lanes past a bundle's length left out"
+        );
+        let mut other = b.clone();
+        other.origin.y = -0.0; // equal as a number, not as bits
+        assert!(common_dir_box(&[a.clone(), other]).is_none());
+        let mut nan = b;
+        nan.origin.x = f64::NAN;
+        assert!(common_dir_box(&[a, nan]).is_none());
+        assert!(common_dir_box(&[]).is_none());
     }
 
     #[test]

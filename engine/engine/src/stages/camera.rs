@@ -134,14 +134,14 @@ fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
         // of the stage). Lanes from `m` on hold finite filler.
         let bundle = &mut tile.rays[b];
         bundle.reset(basis.eye, m);
-        random_rays(basis, &px, &py, &u, &v, bundle);
+        bundle_rays(basis, &px, &py, &u, &v, bundle);
     }
     tile.counters.camera_rays += total as u64;
 }
 
 raystage_core::simd_dispatch!(
     /// [`rays_lanes`] compiled for the widest SIMD the CPU has.
-    fn random_rays(
+    fn bundle_rays(
         basis: &CameraBasis,
         x: &[f64; LANES],
         y: &[f64; LANES],

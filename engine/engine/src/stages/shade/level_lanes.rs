@@ -165,58 +165,74 @@ fn materials_lanes(
     for l in 0..LANES {
         hit[l] = alive[l] & hits.found[l];
     }
-    // The common case, every hit lane on one object: its row once, the lanes splatted.
+    // The common case, every hit lane on one object: its row read once for all lanes (the
+    // general case gathers each lane's row).
     let first = hits.object[hit.iter().position(|&h| h).unwrap_or(0)];
     let mut one = true;
     for l in 0..LANES {
         one &= !hit[l] | (hits.object[l] == first);
     }
     if one {
-        let o = (first as usize).min(last);
-        let (flags, reflection) = (cols.flags[o], cols.reflection[o]);
-        let texture = cols.texture[o];
-        let colour = [cols.color[0][o], cols.color[1][o], cols.color[2][o]];
-        let textured = flags & MaterialColumns::TEXTURED != 0;
-        let shows_own = flags & MaterialColumns::OWN != 0;
-        let unlit = flags & MaterialColumns::UNLIT != 0;
+        let row = MaterialRow::of(cols, (first as usize).min(last));
         for l in 0..LANES {
-            let shows = hit[l] & shows_own;
-            m.hit[l] = hit[l];
-            m.own[l] = shows;
-            m.unlit[l] = unlit;
-            m.reflection[l] = reflection;
-            m.reflects[l] = hit[l] & bounce & (reflection > 0.0);
-            m.textured[l] = shows & textured;
-            m.texture[l] = texture;
-            uv[l] = hit[l] & textured;
-            for (c, own) in own.iter_mut().enumerate() {
-                own[l] = if shows & !textured { colour[c] } else { own[l] };
-            }
+            row.write(l, hit[l], bounce, m, uv, own);
         }
         return;
     }
     for l in 0..LANES {
-        let hit = hit[l];
-        let o = if hit {
+        let o = if hit[l] {
             (hits.object[l] as usize).min(last)
         } else {
             0
         };
-        let flags = cols.flags[o];
-        let reflection = cols.reflection[o];
-        let shows = hit & (flags & MaterialColumns::OWN != 0);
-        let textured = flags & MaterialColumns::TEXTURED != 0;
+        MaterialRow::of(cols, o).write(l, hit[l], bounce, m, uv, own);
+    }
+}
+
+/// One object's material values ([`MaterialColumns`] row).
+struct MaterialRow {
+    flags: u32,
+    reflection: f64,
+    texture: u32,
+    colour: [f64; 3],
+}
+
+impl MaterialRow {
+    #[inline(always)]
+    fn of(cols: &MaterialColumns, o: usize) -> Self {
+        Self {
+            flags: cols.flags[o],
+            reflection: cols.reflection[o],
+            texture: cols.texture[o],
+            colour: [cols.color[0][o], cols.color[1][o], cols.color[2][o]],
+        }
+    }
+
+    /// Lane `l`'s material values from this row (masked by whether the lane `hit`), and its
+    /// constant colour where it shows one.
+    #[inline(always)]
+    fn write(
+        &self,
+        l: usize,
+        hit: bool,
+        bounce: bool,
+        m: &mut LaneMaterials,
+        uv: &mut LaneMask,
+        own: &mut Lanes3,
+    ) {
+        let shows = hit & (self.flags & MaterialColumns::OWN != 0);
+        let textured = self.flags & MaterialColumns::TEXTURED != 0;
         m.hit[l] = hit;
         m.own[l] = shows;
-        m.unlit[l] = flags & MaterialColumns::UNLIT != 0;
-        m.reflection[l] = reflection;
-        m.reflects[l] = hit & bounce & (reflection > 0.0);
+        m.unlit[l] = self.flags & MaterialColumns::UNLIT != 0;
+        m.reflection[l] = self.reflection;
+        m.reflects[l] = hit & bounce & (self.reflection > 0.0);
         m.textured[l] = shows & textured;
-        m.texture[l] = cols.texture[o];
+        m.texture[l] = self.texture;
         uv[l] = hit & textured;
         for (c, own) in own.iter_mut().enumerate() {
             own[l] = if shows & !textured {
-                cols.color[c][o]
+                self.colour[c]
             } else {
                 own[l]
             };
@@ -255,9 +271,7 @@ fn level_colours_lanes(
         let lt = if m.unlit[l] { Rgb::ONE } else { v(light, l) };
         let lit_col = v(own, l) * lt;
         let hit_col = if m.own[l] { lit_col } else { Rgb::ZERO };
-        let g = 1.0 - d.z;
-        let sky = Rgb::new(g, g, 1.0);
-        let col = if m.hit[l] { hit_col } else { sky };
+        let col = if m.hit[l] { hit_col } else { super::sky_of(d) };
         (colour[0][l], colour[1][l], colour[2][l]) = (col.x, col.y, col.z);
         weight[l] = m.reflection[l] * 0.75;
     }

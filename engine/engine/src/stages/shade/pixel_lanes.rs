@@ -109,8 +109,8 @@ impl LaneScratch {
 /// The legacy sky of every lane's direction ([`super::sky_of`]).
 fn sky_lanes(bundle: &RayBundle, col: &mut Lanes3) {
     for l in 0..LANES {
-        let g = 1.0 - bundle.z[l];
-        (col[0][l], col[1][l], col[2][l]) = (g, g, 1.0);
+        let c = super::sky_of(bundle.dir(l));
+        (col[0][l], col[1][l], col[2][l]) = (c.x, c.y, c.z);
     }
 }
 
