@@ -25,49 +25,53 @@ pub struct Quantized {
 pub fn quantize_dither(film: &Film, levels: u32) -> Quantized {
     let (w, h) = (film.width as usize, film.height as usize);
     let mut data = vec![0u16; w * h * 3];
-    let q = Dither {
-        film,
-        d: f64::from(levels),
-        w,
-    };
-    // Pending error of rows y, y + 1 and y + 2, per channel.
-    let mut rows = [
-        vec![0.0f64; (w + 2) * 3],
-        vec![0.0f64; (w + 2) * 3],
-        vec![0.0f64; (w + 2) * 3],
-    ];
-    let mut y = 0;
-    while y < h {
-        let [e0, e1, e2] = &mut rows;
-        if y + 1 < h {
-            // Two rows at once, the second two pixels behind: pixel (x, y + 1) needs the
-            // errors of (x - 1..=x + 1, y), and every slot still receives its additions in
-            // raster order, so the result is the one-row loop's, bit for bit. The two error
-            // chains overlap in the CPU (the one-row loop waits on one at a time).
-            for x in 0..w + 2 {
-                if x < w {
-                    q.pixel(&mut data, y, x, e0, e1);
-                }
-                if x >= 2 {
-                    q.pixel(&mut data, y + 1, x - 2, e1, e2);
-                }
-            }
-            std::mem::swap(e0, e2);
-            e1.iter_mut().for_each(|v| *v = 0.0);
-            e2.iter_mut().for_each(|v| *v = 0.0);
-            y += 2;
-        } else {
-            for x in 0..w {
-                q.pixel(&mut data, y, x, e0, e1);
-            }
-            y += 1;
-        }
-    }
+    dither(film, f64::from(levels), &mut data);
     Quantized {
         width: film.width,
         height: film.height,
         levels,
         data,
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`dither_rows`] compiled for the widest SIMD the CPU has (a pixel's three channels
+    /// are one vector).
+    fn dither(film: &Film, d: f64, data: &mut [u16]) => dither_rows
+);
+
+/// A pixel's pending error, three channels and a zero, so one vector holds it.
+type Slot = [f64; 4];
+
+/// Rows dithered at once (four measured slower than two: the loop is then no longer waiting
+/// on the chains).
+const ROWS_AT_ONCE: usize = 2;
+
+/// Floyd-Steinberg over the film into `data`, [`ROWS_AT_ONCE`] rows at once, each two pixels
+/// behind the one above: pixel `(x, y + 1)` needs the errors of `(x - 1..=x + 1, y)`, and
+/// every slot still receives its additions in raster order, so the result is the one-row
+/// loop's, bit for bit. The rows' error chains overlap in the CPU (the one-row loop waits
+/// on one at a time).
+#[inline(always)]
+fn dither_rows(film: &Film, d: f64, data: &mut [u16]) {
+    const K: usize = ROWS_AT_ONCE;
+    let (w, h) = (film.width as usize, film.height as usize);
+    let q = Dither { film, d, w };
+    // `rows[j]`: what row `y + j` has received from the row above it.
+    let mut rows: Vec<Vec<Slot>> = (0..=K).map(|_| vec![[0.0; 4]; w + 2]).collect();
+    let mut y = 0;
+    while y < h {
+        let k = if h - y >= K { K } else { 1 };
+        if k == K {
+            q.block::<K>(data, y, &mut rows);
+        } else {
+            q.block::<1>(data, y, &mut rows);
+        }
+        rows.swap(0, k);
+        for r in &mut rows[1..=k] {
+            r.fill([0.0; 4]);
+        }
+        y += k;
     }
 }
 
@@ -79,27 +83,69 @@ struct Dither<'a> {
 }
 
 impl Dither<'_> {
-    /// Quantises pixel `(x, y)` with its pending error in `cur` and diffuses the rest to
-    /// `cur` (right) and `next` (the row below).
+    /// Rows `y..y + K`, row `y + j` from `rows[j]` into `rows[j + 1]`, `2 j` pixels behind.
     #[inline(always)]
-    fn pixel(&self, data: &mut [u16], y: usize, x: usize, cur: &mut [f64], next: &mut [f64]) {
+    fn block<const K: usize>(&self, data: &mut [u16], y: usize, rows: &mut [Vec<Slot>]) {
+        let w = self.w;
+        // The 7/16 each row passes to its next pixel, kept out of memory (a store and a
+        // reload in the chain).
+        let mut right = [[0.0; 4]; K];
+        for x in 0..w + 2 * (K - 1) {
+            for j in 0..K {
+                if x >= 2 * j && x - 2 * j < w {
+                    let (upper, lower) = rows.split_at_mut(j + 1);
+                    self.pixel(
+                        data,
+                        y + j,
+                        x - 2 * j,
+                        &upper[j],
+                        &mut lower[0],
+                        &mut right[j],
+                    );
+                }
+            }
+        }
+    }
+
+    /// Quantises pixel `(x, y)` with what it received from above in `above[x + 1]` and from
+    /// the left in `right`, and diffuses the rest to `right` and `below` (the row below).
+    /// Its error is `above + left` as the one-row loop adds it (the left pixel's share comes
+    /// last in raster order; every share is `>= 0`, so no sum is `-0`).
+    #[inline(always)]
+    fn pixel(
+        &self,
+        data: &mut [u16],
+        y: usize,
+        x: usize,
+        above: &[Slot],
+        below: &mut [Slot],
+        right: &mut Slot,
+    ) {
         let (d, w) = (self.d, self.w);
         let max = d - 1.0;
         let c = self.film.pixels[y * w + x];
+        let c = [c.x, c.y, c.z, 0.0];
+        let e = above[x + 1];
+        let mut err = [0.0; 4];
+        let mut q = [0.0; 4];
+        for ch in 0..4 {
+            let v = if c[ch].is_finite() { c[ch] * d } else { 0.0 };
+            let clamped = (v + (e[ch] + right[ch])).clamp(0.0, max);
+            q[ch] = clamped.trunc();
+            err[ch] = clamped - q[ch];
+        }
+        let out = &mut data[(y * w + x) * 3..][..3];
         for ch in 0..3 {
-            let v = c[ch];
-            let v = if v.is_finite() { v * d } else { 0.0 };
-            let e = cur[(x + 1) * 3 + ch];
-            let clamped = (v + e).clamp(0.0, max);
-            // `floor` of a value in `[0, max]` is its truncation: a conversion instruction,
-            // where `f64::floor` is a libm call on the baseline x86-64 target.
-            let q = clamped as u64 as f64;
-            data[(y * w + x) * 3 + ch] = q as u16;
-            let err = clamped - q;
-            cur[(x + 2) * 3 + ch] += err * 7.0 / 16.0;
-            next[x * 3 + ch] += err * 3.0 / 16.0;
-            next[(x + 1) * 3 + ch] += err * 5.0 / 16.0;
-            next[(x + 2) * 3 + ch] += err * 1.0 / 16.0;
+            out[ch] = q[ch] as u16;
+        }
+        let [b0, b1, b2] = &mut below[x..x + 3] else {
+            unreachable!("three slots")
+        };
+        for ch in 0..4 {
+            right[ch] = err[ch] * 7.0 / 16.0;
+            b0[ch] += err[ch] * 3.0 / 16.0;
+            b1[ch] += err[ch] * 5.0 / 16.0;
+            b2[ch] += err[ch] * 1.0 / 16.0;
         }
     }
 }
@@ -225,7 +271,7 @@ mod tests {
     use super::*;
     use raystage_core::Rgb;
 
-    /// The one-row Floyd-Steinberg loop: the reference of the two-row one.
+    /// The one-row Floyd-Steinberg loop: the reference of the several-row one.
     fn quantize_dither_one_row(film: &Film, levels: u32) -> Vec<u16> {
         let (w, h) = (film.width as usize, film.height as usize);
         let d = f64::from(levels);
@@ -257,13 +303,22 @@ mod tests {
     }
 
     #[test]
-    fn two_row_dithering_equals_one_row() {
+    fn dithering_rows_at_once_equals_one_row() {
         let mut state = 0x1234_5678_u64;
         let mut next = || {
             state = crate::output::tests::lcg(state);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        for (w, h) in [(1, 1), (1, 5), (2, 3), (3, 2), (17, 9), (64, 33)] {
+        for (w, h) in [
+            (1, 1),
+            (1, 5),
+            (2, 3),
+            (3, 2),
+            (17, 9),
+            (5, 7),
+            (64, 33),
+            (3, 10),
+        ] {
             let mut film = Film::new(w, h);
             for (i, p) in film.pixels.iter_mut().enumerate() {
                 *p = match i % 11 {

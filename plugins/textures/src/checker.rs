@@ -104,30 +104,93 @@ raystage_core::simd_dispatch!(
     fn checker_simd(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) => checker_lanes
 );
 
-/// [`Checker::parity_3d`] lane by lane, branch-free.
-#[inline(always)]
-fn checker_3d_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
-    for l in 0..LANES {
-        let mut flip = false;
-        for axis in &s.p {
-            let p = axis[l];
-            flip ^= odd_lanes((p + 0.001) / c.scale);
-            flip ^= p < 0.001;
+/// `trunc(x / scale)`'s parity without a division per lane where a product cannot differ:
+/// divisions are the checker's slowest instructions (one SIMD divide takes as long as a
+/// dozen products).
+#[derive(Clone, Copy)]
+struct Quotient {
+    scale: f64,
+    inv: f64,
+    /// `scale` is a power of two: `x * inv` is `x / scale` exactly (both round the same
+    /// real number once).
+    exact: bool,
+}
+
+impl Quotient {
+    #[inline(always)]
+    fn new(scale: f64) -> Self {
+        let inv = 1.0 / scale;
+        let mantissa = scale.to_bits() & ((1u64 << 52) - 1);
+        Self {
+            scale,
+            inv,
+            exact: scale.is_normal() && inv.is_normal() && mantissa == 0,
         }
-        let col = if flip { c.color } else { c.color2 };
-        for (i, out) in out.iter_mut().enumerate() {
-            out[l] = if lanes[l] { col[i] } else { out[l] };
+    }
+
+    /// `q[l] = x[l] / scale`, or a value with the same truncation. `x * inv` is within
+    /// `2.1 u |x / scale|` of the quotient (`u = 2^-53`) and the division within `u`, so the
+    /// two truncate alike unless an integer lies within `3.1 u |q|` of `q`; lanes that
+    /// close (or huge, or not finite) send the call to the divisions.
+    #[inline(always)]
+    fn lanes(&self, x: &[f64; LANES], q: &mut [f64; LANES]) {
+        const NEAR: f64 = 1.0 / (1u64 << 50) as f64;
+        const BIG: f64 = (1u64 << 51) as f64;
+        let mut near = [false; LANES];
+        for l in 0..LANES {
+            q[l] = x[l] * self.inv;
+            let a = q[l].abs();
+            // `!(a < BIG)` also takes NaN.
+            near[l] = !(a < BIG) | ((q[l] - q[l].round()).abs() <= a * NEAR);
+        }
+        if !self.exact && raystage_core::bundle::any_set(&near) {
+            for l in 0..LANES {
+                q[l] = x[l] / self.scale;
+            }
         }
     }
 }
 
-/// [`Checker::parity_angular`] lane by lane, branch-free.
+/// The 3-D rule's flips of every lane.
 #[inline(always)]
-fn checker_angular_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
+fn flips_3d(c: &Checker, s: &SurfaceLanes, flip: &mut LaneMask) {
+    let quot = Quotient::new(c.scale);
+    let mut x = [0.0; LANES];
+    let mut q = [0.0; LANES];
+    *flip = [false; LANES];
+    for axis in &s.p {
+        for l in 0..LANES {
+            x[l] = axis[l] + 0.001;
+        }
+        quot.lanes(&x, &mut q);
+        for l in 0..LANES {
+            flip[l] ^= odd_lanes(q[l]) ^ (axis[l] < 0.001);
+        }
+    }
+}
+
+/// The angular rule's flips of every lane.
+#[inline(always)]
+fn flips_angular(c: &Checker, s: &SurfaceLanes, flip: &mut LaneMask) {
+    let quot = Quotient::new(c.scale);
+    let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
+    let (mut qx, mut qy) = ([0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
-        let (ax, ay) = (s.uv[0][l] * 2.0, s.uv[1][l]);
-        let flip = odd_lanes((ax + 0.001) / c.scale) ^ odd_lanes((ay + 0.001) / c.scale);
-        let col = if flip { c.color } else { c.color2 };
+        x[l] = s.uv[0][l] * 2.0 + 0.001;
+        y[l] = s.uv[1][l] + 0.001;
+    }
+    quot.lanes(&x, &mut qx);
+    quot.lanes(&y, &mut qy);
+    for l in 0..LANES {
+        flip[l] = odd_lanes(qx[l]) ^ odd_lanes(qy[l]);
+    }
+}
+
+/// `color` where `flip`, else `color2`, written where `lanes` is set.
+#[inline(always)]
+fn write_colours(c: &Checker, flip: &LaneMask, lanes: &LaneMask, out: &mut Lanes3) {
+    for l in 0..LANES {
+        let col = if flip[l] { c.color } else { c.color2 };
         for (i, out) in out.iter_mut().enumerate() {
             out[l] = if lanes[l] { col[i] } else { out[l] };
         }
@@ -138,8 +201,6 @@ fn checker_angular_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &
 /// lane taking its mapping's rule.
 #[inline(always)]
 fn checker_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lanes3) {
-    let odd = odd_lanes;
-    let scale = c.scale;
     // Most calls are all one mapping: the other rule is then not computed.
     let mut spherical = [false; LANES];
     for l in 0..LANES {
@@ -150,31 +211,20 @@ fn checker_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lane
     for l in 0..LANES {
         other[l] = lanes[l] & !spherical[l];
     }
+    let mut flip = [false; LANES];
     if !raystage_core::bundle::any_set(&other) {
-        return checker_angular_lanes(c, s, lanes, out);
-    }
-    if !any_spherical {
-        return checker_3d_lanes(c, s, lanes, out);
-    }
-    for l in 0..LANES {
-        let mut flip3 = false;
-        for axis in &s.p {
-            let p = axis[l];
-            flip3 ^= odd((p + 0.001) / scale);
-            flip3 ^= p < 0.001;
-        }
-        let (ax, ay) = (s.uv[0][l] * 2.0, s.uv[1][l]);
-        let flip_angular = odd((ax + 0.001) / scale) ^ odd((ay + 0.001) / scale);
-        let flip = if s.uv_kind[l] == UvKind::Spherical {
-            flip_angular
-        } else {
-            flip3
-        };
-        let col = if flip { c.color } else { c.color2 };
-        for (i, out) in out.iter_mut().enumerate() {
-            out[l] = if lanes[l] { col[i] } else { out[l] };
+        flips_angular(c, s, &mut flip);
+    } else if !any_spherical {
+        flips_3d(c, s, &mut flip);
+    } else {
+        let mut angular = [false; LANES];
+        flips_3d(c, s, &mut flip);
+        flips_angular(c, s, &mut angular);
+        for l in 0..LANES {
+            flip[l] = if spherical[l] { angular[l] } else { flip[l] };
         }
     }
+    write_colours(c, &flip, lanes, out);
 }
 
 /// Registers `Checker` and the `gather-checker` stage.
@@ -247,6 +297,35 @@ mod tests {
             assert_eq!(odd_lanes(x), odd(x), "{x:e}");
         }
     }
+    #[test]
+    fn products_truncate_as_the_divisions_do() {
+        // Powers of two (exact products) and others (products checked near integers),
+        // with values on cell edges (exact multiples), next to them, and spread out.
+        for scale in [2.0, 0.5, 1.0, 0.05, 10.0, 0.1, 3.0, 1e-300, 7e300] {
+            let quot = Quotient::new(scale);
+            let mut xs: Vec<f64> = Vec::new();
+            for k in -40..40 {
+                let edge = f64::from(k) * scale;
+                xs.extend([edge, edge.next_up(), edge.next_down(), edge + 0.001]);
+            }
+            let mut x = 0.37f64;
+            for _ in 0..2000 {
+                x = (x * 1.7 + 0.31) % 1000.0 - 500.0;
+                xs.extend([x, x * scale, x * 1e14, x * 1e-3]);
+            }
+            xs.extend([f64::NAN, f64::INFINITY, f64::MAX, -f64::MAX, 0.0, -0.0]);
+            for chunk in xs.chunks(LANES) {
+                let mut x = [0.0; LANES];
+                x[..chunk.len()].copy_from_slice(chunk);
+                let mut q = [0.0; LANES];
+                quot.lanes(&x, &mut q);
+                for l in 0..LANES {
+                    assert_eq!(odd(q[l]), odd(x[l] / scale), "{:e} / {scale:e}", x[l]);
+                }
+            }
+        }
+    }
+
     use raystage_core::DVec3;
 
     #[test]

@@ -204,12 +204,19 @@ impl Shader<'_> {
             let mut lit = [false; LANES];
             for l in 0..LANES {
                 lit[l] = m.own[l] & !m.unlit[l];
-                last[l] = if alive[l] { level } else { last[l] };
-                deepest[l] = if m.hit[l] { level as u32 } else { deepest[l] };
             }
-            let lights = self.lights.len() as u64;
-            for l in 0..LANES {
-                taken[l] += if lit[l] { lights } else { 0 };
+            if level > 0 {
+                for l in 0..LANES {
+                    last[l] = if alive[l] { level } else { last[l] };
+                }
+            }
+            // Only the capture reads each sample's deepest level and light samples.
+            if out.capturing() {
+                let lights = self.lights.len() as u64;
+                for l in 0..LANES {
+                    deepest[l] = if m.hit[l] { level as u32 } else { deepest[l] };
+                    taken[l] += if lit[l] { lights } else { 0 };
+                }
             }
             self.level_lighting(&lit, level == 0, counters, scratch);
             if level == 0 && (!in_lanes || out.capturing()) {
@@ -361,13 +368,10 @@ impl Shader<'_> {
             light_culls,
             ..
         } = scratch;
+        // Every lane starts at the ambient term: only the lit lanes' lighting is read.
         let ambient = self.settings.ambient;
-        for l in 0..LANES {
-            for (c, light) in light.iter_mut().enumerate() {
-                if lit[l] {
-                    light[l] = ambient[c];
-                }
-            }
+        for (c, light) in light.iter_mut().enumerate() {
+            *light = [ambient[c]; LANES];
         }
         let lit_count = lit.iter().filter(|&&x| x).count() as u64;
         for (i, li) in self.lights.iter().enumerate() {
