@@ -93,3 +93,31 @@ macro_rules! simd_dispatch {
         }
     };
 }
+
+/// Defines `$name` calling the `#[inline(always)]` function `$body` with the same arguments,
+/// compiled for AVX2 where the CPU has it. For a large body of loops between SIMD kernels
+/// (the shade stage with its lane path inlined: masks, bookkeeping, copies), which measured
+/// faster in 256-bit registers than in [`simd_dispatch!`]'s 512-bit ones, and faster than
+/// the SSE2 baseline; the kernels it calls still dispatch to their widest.
+///
+/// ```ignore
+/// raystage_core::glue_dispatch!(fn run(frame: &FrameContext<'_>, tile: &mut Tile) => run_body);
+/// ```
+#[macro_export]
+macro_rules! glue_dispatch {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $body:path) => {
+        $(#[$m])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                fn avx2($($arg: $ty),*) $(-> $ret)? { $body($($arg),*) }
+                if $crate::simd::isa() != $crate::simd::Isa::Base {
+                    // SAFETY: the CPU has AVX2 (detected at run time).
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $body($($arg),*)
+        }
+    };
+}

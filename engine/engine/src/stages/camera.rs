@@ -68,7 +68,14 @@ pub fn sample_set(frame: &FrameContext<'_>) -> SampleSet {
         })
 }
 
-fn rays(frame: &FrameContext<'_>, tile: &mut Tile) {
+raystage_core::simd_dispatch!(
+    /// [`tile_rays`] compiled for the widest SIMD the CPU has: the loops between the SIMD
+    /// kernels (masks, lane bookkeeping, copies) get the wide registers too.
+    fn rays(frame: &FrameContext<'_>, tile: &mut Tile) => tile_rays
+);
+
+#[inline(always)]
+fn tile_rays(frame: &FrameContext<'_>, tile: &mut Tile) {
     let basis = frame
         .resources
         .get::<CameraBasis>()

@@ -22,7 +22,14 @@ pub fn stage() -> Stage {
         .writes(&["pixel-colors"])
 }
 
-fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
+raystage_core::simd_dispatch!(
+    /// [`run_lanes`] compiled for the widest SIMD the CPU has: the loops between the SIMD
+    /// kernels (masks, lane bookkeeping, copies) get the wide registers too.
+    fn run(frame: &FrameContext<'_>, tile: &mut Tile) => run_lanes
+);
+
+#[inline(always)]
+fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
     let spp = frame.spp as usize;
     for i in 0..tile.pixel_count() {
         let (mut sum, mut n) = (Rgb::ZERO, 0u32);

@@ -155,7 +155,15 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
     ]
 }
 
-fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
+raystage_core::glue_dispatch!(
+    /// [`run_lanes`] compiled for AVX2 where the CPU has it: the lane path is inlined there,
+    /// and that much glue measured slower compiled for AVX-512 (the other tile stages'
+    /// bodies, smaller, measured faster so).
+    fn run(frame: &FrameContext<'_>, tile: &mut Tile) => run_lanes
+);
+
+#[inline(always)]
+fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
     let r = frame.resources;
     let geometry = r.get::<SceneGeometry>().expect("planned after link");
     let shading = r.get::<Shading>().expect("planned after link");

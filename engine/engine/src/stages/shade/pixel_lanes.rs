@@ -154,6 +154,9 @@ impl Shader<'_> {
     /// would shade them. Requires [`Shader::point_lights_only`]. Each sample's colour and
     /// validity are pushed to `out`.
     #[allow(clippy::too_many_arguments)]
+    // Inlined into the stage's SIMD-compiled body (called once there), so its lane loops
+    // are compiled wide too.
+    #[inline(always)]
     pub(super) fn shade_lanes(
         &self,
         bundle: &RayBundle,
@@ -316,6 +319,7 @@ impl Shader<'_> {
     /// their surfaces (texture coordinates where the texture reads them), and their own
     /// colours: their texture's (one call per texture the lanes use,
     /// [`Texture::eval_lanes`]), else their constant colour.
+    #[inline(always)]
     fn level_materials(
         &self,
         alive: &LaneMask,
@@ -349,6 +353,7 @@ impl Shader<'_> {
 
     /// The lighting of the `lit` lanes into `scratch.light`: [`Shader::light_sample`]'s
     /// values light by light, each light's shadow rays tested as one packet.
+    #[inline(always)]
     fn level_lighting(
         &self,
         lit: &LaneMask,
