@@ -227,17 +227,44 @@ fn widen_lanes(bundles: &[RayBundle], lo: &mut Lanes3, hi: &mut Lanes3) {
 /// one call then).
 #[inline]
 pub fn for_each_group(lanes: &LaneMask, key: &[u32; LANES], mut f: impl FnMut(u32, &LaneMask)) {
-    let mut left = *lanes;
-    while let Some(first) = left.iter().position(|&x| x) {
-        let k = key[first];
-        let mut these = [false; LANES];
-        for l in 0..LANES {
-            let same = key[l] == k;
-            these[l] = left[l] & same;
-            left[l] &= !same;
+    // As bits: finding the next group is a count of trailing zeros, not a scan of flags.
+    let mut left = lane_bits(lanes);
+    while left != 0 {
+        let k = key[left.trailing_zeros() as usize];
+        let mut same = 0u32;
+        for (l, &x) in key.iter().enumerate() {
+            same |= u32::from(x == k) << l;
         }
-        f(k, &these);
+        let these = left & same;
+        left &= !same;
+        let mut mask = [false; LANES];
+        for (l, m) in mask.iter_mut().enumerate() {
+            *m = these >> l & 1 != 0;
+        }
+        f(k, &mask);
     }
+}
+
+/// The first set lane of `mask`, if any (a count of trailing zeros, not a scan of flags).
+#[inline]
+#[must_use]
+pub fn first_set(mask: &LaneMask) -> Option<usize> {
+    let bits = lane_bits(mask);
+    (bits != 0).then(|| bits.trailing_zeros() as usize)
+}
+
+/// The flags of `mask` as the low bits of an integer (lane `l` in bit `l`).
+#[inline(always)]
+fn lane_bits(mask: &LaneMask) -> u32 {
+    const { assert!(LANES == 16) };
+    // Eight flags (bytes of 0 or 1) at a time: the product sums each byte's bit into the
+    // top byte at its lane's place, and no two terms carry into each other.
+    let pack = |bytes: [u8; 8]| {
+        (u64::from_le_bytes(bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+    };
+    let b = mask.map(u8::from);
+    let (lo, hi) = b.split_at(8);
+    pack(lo.try_into().expect("8 flags")) | pack(hi.try_into().expect("8 flags")) << 8
 }
 
 /// Up to [`LANES`] rays with their own origins (the shadow rays of one pixel's samples toward
@@ -445,6 +472,40 @@ fn fold<const W: usize>(lo: &mut [f64; LANES], hi: &mut [f64; LANES]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn groups_and_first_lanes_as_by_scanning_the_flags() {
+        let mut state = 0x9e37_79b9_u64;
+        for _ in 0..5000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            let bits = (state >> 20) as u32;
+            let mut mask = [false; LANES];
+            let mut key = [0u32; LANES];
+            for l in 0..LANES {
+                mask[l] = bits >> l & 1 != 0;
+                // Few distinct keys, so groups have several lanes.
+                key[l] = (state >> (l % 8 * 3)) as u32 & 3;
+            }
+            assert_eq!(first_set(&mask), mask.iter().position(|&m| m));
+            // The groups: each key once, in order of first appearance, with its lanes.
+            let mut want: Vec<(u32, LaneMask)> = Vec::new();
+            for l in (0..LANES).filter(|&l| mask[l]) {
+                match want.iter_mut().find(|(k, _)| *k == key[l]) {
+                    Some((_, m)) => m[l] = true,
+                    None => {
+                        let mut m = [false; LANES];
+                        m[l] = true;
+                        want.push((key[l], m));
+                    }
+                }
+            }
+            let mut got = Vec::new();
+            for_each_group(&mask, &key, |k, these| got.push((k, *these)));
+            assert_eq!(got, want);
+        }
+    }
 
     #[test]
     fn common_dir_box_needs_one_origin_bit_for_bit_and_bounds_every_ray() {

@@ -167,7 +167,7 @@ fn materials_lanes(
     }
     // The common case, every hit lane on one object: its row read once for all lanes (the
     // general case gathers each lane's row).
-    let first = hits.object[hit.iter().position(|&h| h).unwrap_or(0)];
+    let first = hits.object[raystage_core::bundle::first_set(&hit).unwrap_or(0)];
     let mut one = true;
     for l in 0..LANES {
         one &= !hit[l] | (hits.object[l] == first);
