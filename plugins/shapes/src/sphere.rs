@@ -413,14 +413,12 @@ raystage_core::simd_dispatch!(
     fn occluded_packet_simd(s: &Sphere, p: &RayPacket, t_max: f64, done: &mut LaneMask) => occluded_packet_lanes
 );
 
-/// [`Sphere::packet_misses`], then [`Sphere::intersect`]'s operations on every lane with its
-/// own origin terms (skipped when every lane starts outside and moves away, which the
-/// per-ray test rejects first).
+/// [`Sphere::intersect`]'s operations on every lane with its own origin terms, unless every
+/// lane starts outside and moves away (which the per-ray test rejects first: the shadow
+/// rays of the sphere's own lit side) or [`Sphere::packet_misses`] culls the other lanes.
+/// The cheap per-lane test goes first: the capsule test's boxes cost more.
 #[inline(always)]
 fn occluded_packet_lanes(s: &Sphere, p: &RayPacket, t_max: f64, done: &mut LaneMask) {
-    if s.packet_misses(p, t_max, done) {
-        return;
-    }
     let len = p.len();
     let mut away = [false; LANES];
     for l in 0..LANES {
@@ -429,7 +427,7 @@ fn occluded_packet_lanes(s: &Sphere, p: &RayPacket, t_max: f64, done: &mut LaneM
         away[l] =
             (f.length_squared() > s.radius * s.radius && f.dot(d) > 0.0) | (l >= len) | done[l];
     }
-    if away.iter().all(|&a| a) {
+    if away.iter().all(|&a| a) || s.packet_misses(p, t_max, &away) {
         return;
     }
     for l in 0..LANES {

@@ -258,6 +258,12 @@ impl Shader<'_> {
         // `col += cast(reflected) * weight`), lane by lane.
         let mut col = [[0.0; LANES]; 3];
         if in_lanes {
+            if level == 0 && !out.capturing() {
+                // Nothing reflected: each sample is its one level's colour.
+                out.push_lanes(&scratch.levels[0].colour, n, counters);
+                cursor.skip(n);
+                return;
+            }
             combine_levels(&scratch.levels[..=level], &last, &mut col);
             if !out.capturing() {
                 out.push_lanes(&col, n, counters);
