@@ -58,12 +58,10 @@ pub fn offset_ray_origin_lanes(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DV
     let off = if w.dot(n) < 0.0 { -off } else { off };
     let po = p + off;
     let step = |po: f64, off: f64| {
-        let up = next_up_lanes(po);
-        let down = next_down_lanes(po);
-        if off > 0.0 {
-            up
-        } else if off < 0.0 {
-            down
+        // A NaN offset (neither sign) leaves the point, as the branching version does.
+        let up = off > 0.0;
+        if up | (off < 0.0) {
+            next_toward_lanes(po, up)
         } else {
             po
         }
@@ -71,37 +69,24 @@ pub fn offset_ray_origin_lanes(p: DVec3, p_err: DVec3, n: DVec3, w: DVec3) -> DV
     DVec3::new(step(po.x, off.x), step(po.y, off.y), step(po.z, off.z))
 }
 
-/// `f64::next_up` without branches (selects only).
+/// `f64::next_up` where `up`, else `f64::next_down`, without branches (selects only): one
+/// step where computing both and choosing cost twice the lanes' work.
 #[inline(always)]
-fn next_up_lanes(x: f64) -> f64 {
+fn next_toward_lanes(x: f64, up: bool) -> f64 {
     const SIGN: u64 = 1 << 63;
     let bits = x.to_bits();
     let abs = bits & !SIGN;
+    // Up from a positive or down from a negative value leaves zero: one more in the bits.
+    let away = up != (bits != abs);
     let next = if abs == 0 {
-        1
-    } else if bits == abs {
+        if up { 1 } else { SIGN | 1 }
+    } else if away {
         bits.wrapping_add(1)
     } else {
         bits.wrapping_sub(1)
     };
-    let keep = x.is_nan() | (bits == f64::INFINITY.to_bits());
-    if keep { x } else { f64::from_bits(next) }
-}
-
-/// `f64::next_down` without branches (selects only).
-#[inline(always)]
-fn next_down_lanes(x: f64) -> f64 {
-    const SIGN: u64 = 1 << 63;
-    let bits = x.to_bits();
-    let abs = bits & !SIGN;
-    let next = if abs == 0 {
-        SIGN | 1
-    } else if bits == abs {
-        bits.wrapping_sub(1)
-    } else {
-        bits.wrapping_add(1)
-    };
-    let keep = x.is_nan() | (bits == f64::NEG_INFINITY.to_bits());
+    let end = if up { f64::INFINITY } else { f64::NEG_INFINITY };
+    let keep = x.is_nan() | (bits == end.to_bits());
     if keep { x } else { f64::from_bits(next) }
 }
 
@@ -154,12 +139,12 @@ mod tests {
         ];
         for x in special {
             assert_eq!(
-                next_up_lanes(x).to_bits(),
+                next_toward_lanes(x, true).to_bits(),
                 x.next_up().to_bits(),
                 "up {x:e}"
             );
             assert_eq!(
-                next_down_lanes(x).to_bits(),
+                next_toward_lanes(x, false).to_bits(),
                 x.next_down().to_bits(),
                 "down {x:e}"
             );
@@ -183,6 +168,35 @@ mod tests {
             let w = DVec3::from(w);
             let (a, b) = (offset_ray_origin_lanes(p, e, n, w), offset_ray_origin(p, e, n, w));
             proptest::prop_assert_eq!(a.to_array().map(f64::to_bits), b.to_array().map(f64::to_bits));
+        }
+    }
+
+    #[test]
+    fn branch_free_offset_equals_offset_ray_origin_on_non_finite_input() {
+        let v = [
+            0.0,
+            -0.0,
+            1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+        ];
+        for &a in &v {
+            for &b in &v {
+                // Error bounds stay finite and non-negative (the precondition); NaN and
+                // infinite normals make NaN offsets.
+                let (p, e) = (DVec3::new(a, 1.0, b), DVec3::new(1e-9, 0.0, 1e-3));
+                let (n, w) = (DVec3::new(b, a, 1.0), DVec3::new(a, -1.0, b));
+                let (x, y) = (
+                    offset_ray_origin_lanes(p, e, n, w),
+                    offset_ray_origin(p, e, n, w),
+                );
+                assert_eq!(
+                    x.to_array().map(f64::to_bits),
+                    y.to_array().map(f64::to_bits)
+                );
+            }
         }
     }
 

@@ -31,6 +31,9 @@ raystage_core::simd_dispatch!(
 #[inline(always)]
 fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
     let spp = frame.spp as usize;
+    if tile.capture.is_none() {
+        return means(tile, spp);
+    }
     for i in 0..tile.pixel_count() {
         let (mut sum, mut n) = (Rgb::ZERO, 0u32);
         for s in i * spp..(i + 1) * spp {
@@ -56,5 +59,33 @@ fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
             };
             c.variance.push(((var.x + var.y + var.z) / 3.0) as f32);
         }
+    }
+}
+
+/// Each pixel's mean of its finite samples, summed in sample order. A dropped sample's
+/// colour is `+0` (shade writes it so) and adding `+0` changes no sum (one that starts at
+/// `+0` is never `-0`): every sample is added, without a branch, and only the finite ones
+/// counted.
+fn means(tile: &mut Tile, spp: usize) {
+    debug_assert_eq!(
+        tile.samples.len(),
+        tile.pixel_count() * spp,
+        "every sample shaded"
+    );
+    let Tile {
+        samples,
+        valid,
+        pixels,
+        ..
+    } = tile;
+    for (s, ok) in samples.chunks_exact(spp).zip(valid.chunks_exact(spp)) {
+        let mut sum = Rgb::ZERO;
+        let mut n = 0u32;
+        for (c, &ok) in s.iter().zip(ok) {
+            debug_assert!(ok || *c == Rgb::ZERO);
+            sum += *c;
+            n += u32::from(ok);
+        }
+        pixels.push(if n > 0 { sum / f64::from(n) } else { Rgb::ZERO });
     }
 }
