@@ -24,14 +24,7 @@ fn tile_cull(geometry: &SceneGeometry, rays: &[RayBundle]) -> TableCull {
     }
 }
 
-raystage_core::simd_dispatch!(
-    /// [`run_lanes`] compiled for the widest SIMD the CPU has: the loops between the SIMD
-    /// kernels (masks, lane bookkeeping, copies) get the wide registers too.
-    fn run(frame: &FrameContext<'_>, tile: &mut Tile) => run_lanes
-);
-
-#[inline(always)]
-fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
+fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let geometry = frame
         .resources
         .get::<SceneGeometry>()

@@ -155,15 +155,7 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
     ]
 }
 
-raystage_core::glue_dispatch!(
-    /// [`run_lanes`] compiled for AVX2 where the CPU has it: the lane path is inlined there,
-    /// and that much glue measured slower compiled for AVX-512 (the other tile stages'
-    /// bodies, smaller, measured faster so).
-    fn run(frame: &FrameContext<'_>, tile: &mut Tile) => run_lanes
-);
-
-#[inline(always)]
-fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
+fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let r = frame.resources;
     let geometry = r.get::<SceneGeometry>().expect("planned after link");
     let shading = r.get::<Shading>().expect("planned after link");
@@ -217,20 +209,22 @@ fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
         tile.capture.as_deref_mut(),
         spp,
     );
+    if let Some(mut scratch) = scratch {
+        let tile_rays = (&tile.rays[..], &tile.hits[..]);
+        let sampling = (&pixels[..], &mut cursor, capture);
+        lane_bundles(
+            &shader,
+            tile_rays,
+            sampling,
+            &mut counters,
+            &mut scratch,
+            &mut out,
+        );
+        tile.counters.add(&counters);
+        tile.shade_scratch = Some(scratch);
+        return;
+    }
     for (bundle, bundle_hits) in tile.rays.iter().zip(tile.hits.iter()) {
-        if let Some(scratch) = &mut scratch {
-            shader.shade_lanes(
-                bundle,
-                bundle_hits,
-                &pixels,
-                &mut cursor,
-                capture,
-                &mut counters,
-                scratch,
-                &mut out,
-            );
-            continue;
-        }
         // The bundle's rays and hits, one by one, before any is read: built just before
         // each use, they went through memory in pieces and were read whole (a
         // store-forwarding stall per sample).
@@ -263,6 +257,46 @@ fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
     }
     tile.counters.add(&counters);
     tile.shade_scratch = scratch;
+}
+
+raystage_core::glue_dispatch!(
+    /// [`lane_bundles_of`] compiled for AVX2 where the CPU has it: the lane path inlined
+    /// there measured faster in 256-bit registers than in 512-bit ones or the baseline (the
+    /// kernels it calls still take their widest).
+    fn lane_bundles(
+        shader: &Shader<'_>,
+        tile_rays: (&[raystage_core::RayBundle], &[raystage_core::BundleHits]),
+        sampling: (&[PixelSampler], &mut SampleCursor, bool),
+        counters: &mut Counters,
+        scratch: &mut LaneScratch,
+        out: &mut SampleOut<'_>,
+    ) => lane_bundles_of
+);
+
+/// A tile's camera bundles (`tile_rays`: rays and hits) shaded in lanes
+/// ([`Shader::shade_lanes`]); `sampling` holds the pixels' samplers, the cursor and whether
+/// the capture is kept.
+#[inline(always)]
+fn lane_bundles_of(
+    shader: &Shader<'_>,
+    (rays, hits): (&[raystage_core::RayBundle], &[raystage_core::BundleHits]),
+    (pixels, cursor, capture): (&[PixelSampler], &mut SampleCursor, bool),
+    counters: &mut Counters,
+    scratch: &mut LaneScratch,
+    out: &mut SampleOut<'_>,
+) {
+    for (bundle, bundle_hits) in rays.iter().zip(hits) {
+        shader.shade_lanes(
+            bundle,
+            bundle_hits,
+            pixels,
+            cursor,
+            capture,
+            counters,
+            scratch,
+            out,
+        );
+    }
 }
 
 /// Shadow rays test `0 < t < 1 - 2^-30` of the segment to the light (pbrt's shadow epsilon,
