@@ -196,7 +196,9 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let mut rays = [Ray::new(DVec3::ZERO, DVec3::ZERO); LANES];
     let mut hits: [Option<SceneHit>; LANES] = [None; LANES];
     let (x0, y0, w, image_w) = (tile.x0, tile.y0, tile.width as usize, tile.image_width);
-    let pixels: Vec<PixelSampler> = (0..tile.pixel_count())
+    // The samplers of the tile's pixels, read only where samples are shaded one by one.
+    let per_sample = !lanes || !shader.bounces_in_lanes();
+    let pixels: Vec<PixelSampler> = (0..if per_sample { tile.pixel_count() } else { 0 })
         .map(|i| {
             let (x, y) = (x0 + (i % w) as u32, y0 + (i / w) as u32);
             set.pixel(u64::from(y) * u64::from(image_w) + u64::from(x))

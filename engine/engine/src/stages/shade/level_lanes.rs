@@ -339,30 +339,31 @@ fn widen_points_lanes(
     lo: &mut Lanes3,
     hi: &mut Lanes3,
 ) {
-    for (b, h) in bundles.iter().zip(hits) {
-        widen_bundle_points(b, h, lo, hi);
-    }
-}
-
-#[inline(always)]
-fn widen_bundle_points(b: &RayBundle, h: &BundleHits, lo: &mut Lanes3, hi: &mut Lanes3) {
-    let o = b.origin;
-    for l in 0..LANES {
-        let p = o + DVec3::new(b.x[l], b.y[l], b.z[l]) * h.t[l];
-        for axis in 0..3 {
-            let v = p[axis];
-            let keep = h.found[l];
-            lo[axis][l] = if keep {
-                lo[axis][l].min(v)
-            } else {
-                lo[axis][l]
+    // One axis at a time in local accumulators, every lane folded (a missed lane folds an
+    // infinity): no conditional store, so they stay in registers (through the callers'
+    // arrays, each bundle's masked stores were reloaded by the next, a store-forwarding
+    // stall apiece).
+    for axis in 0..3 {
+        let (mut l, mut h) = (lo[axis], hi[axis]);
+        for (b, hit) in bundles.iter().zip(hits) {
+            let (o, d) = match axis {
+                0 => (b.origin.x, &b.x),
+                1 => (b.origin.y, &b.y),
+                _ => (b.origin.z, &b.z),
             };
-            hi[axis][l] = if keep {
-                hi[axis][l].max(v)
-            } else {
-                hi[axis][l]
-            };
+            for k in 0..LANES {
+                let v = o + d[k] * hit.t[k];
+                let found = hit.found[k];
+                let (v_lo, v_hi) = if found {
+                    (v, v)
+                } else {
+                    (f64::INFINITY, f64::NEG_INFINITY)
+                };
+                l[k] = l[k].min(v_lo);
+                h[k] = h[k].max(v_hi);
+            }
         }
+        (lo[axis], hi[axis]) = (l, h);
     }
 }
 

@@ -144,7 +144,7 @@ impl Shader<'_> {
     /// Whether bounces go level by level in lanes: reflection is all that follows a hit (no
     /// refraction, no occlusion), the recursion is at most [`MAX_LANE_LEVELS`] (far below
     /// [`RAY_BUDGET`], so no sample runs out of rays), and no query is counted.
-    fn bounces_in_lanes(&self) -> bool {
+    pub(super) fn bounces_in_lanes(&self) -> bool {
         !(self.features.refraction || self.features.occlusion || self.detailed)
             && self.settings.recursion <= MAX_LANE_LEVELS
     }
