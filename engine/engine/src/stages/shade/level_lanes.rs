@@ -339,32 +339,28 @@ fn widen_points_lanes(
     lo: &mut Lanes3,
     hi: &mut Lanes3,
 ) {
-    // One axis at a time in local accumulators, every lane folded (a missed lane folds an
-    // infinity): no conditional store, so they stay in registers (through the callers'
-    // arrays, each bundle's masked stores were reloaded by the next, a store-forwarding
-    // stall apiece).
-    for axis in 0..3 {
-        let (mut l, mut h) = (lo[axis], hi[axis]);
-        for (b, hit) in bundles.iter().zip(hits) {
-            let (o, d) = match axis {
-                0 => (b.origin.x, &b.x),
-                1 => (b.origin.y, &b.y),
-                _ => (b.origin.z, &b.z),
-            };
+    // Local accumulators, every lane folded (a missed lane folds an infinity): no
+    // conditional store, so they stay in registers (through the callers' arrays, each
+    // bundle's masked stores were reloaded by the next, a store-forwarding stall apiece).
+    // One pass: the tile's bundles are read once.
+    let (mut l, mut h) = (*lo, *hi);
+    for (b, hit) in bundles.iter().zip(hits) {
+        let o = [b.origin.x, b.origin.y, b.origin.z];
+        let d = [&b.x, &b.y, &b.z];
+        for axis in 0..3 {
             for k in 0..LANES {
-                let v = o + d[k] * hit.t[k];
-                let found = hit.found[k];
-                let (v_lo, v_hi) = if found {
+                let v = o[axis] + d[axis][k] * hit.t[k];
+                let (v_lo, v_hi) = if hit.found[k] {
                     (v, v)
                 } else {
                     (f64::INFINITY, f64::NEG_INFINITY)
                 };
-                l[k] = l[k].min(v_lo);
-                h[k] = h[k].max(v_hi);
+                l[axis][k] = l[axis][k].min(v_lo);
+                h[axis][k] = h[axis][k].max(v_hi);
             }
         }
-        (lo[axis], hi[axis]) = (l, h);
     }
+    (*lo, *hi) = (l, h);
 }
 
 raystage_core::simd_dispatch!(
