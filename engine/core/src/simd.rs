@@ -96,9 +96,9 @@ macro_rules! simd_dispatch {
 
 /// Defines `$name` calling the `#[inline(always)]` function `$body` with the same arguments,
 /// compiled for AVX2 where the CPU has it. For a large body of loops between SIMD kernels
-/// (the shade stage with its lane path inlined: masks, bookkeeping, copies), which measured
-/// faster in 256-bit registers than in [`simd_dispatch!`]'s 512-bit ones, and faster than
-/// the SSE2 baseline; the kernels it calls still dispatch to their widest.
+/// (the shade stage's lane loop, the lane path inlined: masks, bookkeeping, copies), which
+/// measured faster in 256-bit registers than in [`simd_dispatch!`]'s 512-bit ones, and
+/// faster than the SSE2 baseline; the kernels it calls still dispatch to their widest.
 ///
 /// ```ignore
 /// raystage_core::glue_dispatch!(fn run(frame: &FrameContext<'_>, tile: &mut Tile) => run_body);

@@ -42,7 +42,7 @@ fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
                 n += 1;
             }
         }
-        let mean = if n > 0 { sum / f64::from(n) } else { Rgb::ZERO };
+        let mean = mean_of(sum, n);
         tile.pixels.push(mean);
         if let Some(c) = &mut tile.capture {
             let mut var = Rgb::ZERO;
@@ -86,6 +86,12 @@ fn means(tile: &mut Tile, spp: usize) {
             sum += *c;
             n += u32::from(ok);
         }
-        pixels.push(if n > 0 { sum / f64::from(n) } else { Rgb::ZERO });
+        pixels.push(mean_of(sum, n));
     }
+}
+
+/// The mean of `n` samples summing to `sum` (black without any).
+#[inline]
+fn mean_of(sum: Rgb, n: u32) -> Rgb {
+    if n > 0 { sum / f64::from(n) } else { Rgb::ZERO }
 }

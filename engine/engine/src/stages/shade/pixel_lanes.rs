@@ -154,8 +154,8 @@ impl Shader<'_> {
     /// would shade them. Requires [`Shader::point_lights_only`]. Each sample's colour and
     /// validity are pushed to `out`.
     #[allow(clippy::too_many_arguments)]
-    // Inlined into the stage's SIMD-compiled body (called once there), so its lane loops
-    // are compiled wide too.
+    // Inlined into the tile's lane loop (`lane_bundles`, compiled for AVX2), so its own lane
+    // loops are compiled wide too.
     #[inline(always)]
     pub(super) fn shade_lanes(
         &self,
