@@ -604,6 +604,7 @@ impl Engine {
             settings: &self.settings,
             resources: &mut self.resources,
             force_all: self.modes.force_all,
+            sync_output: self.modes.sync_output,
         };
         f(&mut cx).map_err(|cause| EngineError::Stage {
             stage: stage.name,

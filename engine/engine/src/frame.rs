@@ -41,6 +41,11 @@ pub struct Modes {
     /// hits together (the same image, bit for bit: the reference the lane path is tested
     /// against).
     pub per_sample_shading: bool,
+    /// Flush the image file to the disk before renaming it into place, so that it survives
+    /// a power cut or a kernel crash (a disk flush: about 3 ms, most of a small render's
+    /// output time). Without it the rename still makes the file appear whole or not at all
+    /// to every reader; only a crash of the whole machine can then lose it.
+    pub sync_output: bool,
 }
 
 /// Per-pixel debug data, filled by the stages that run (first sample of each pixel for

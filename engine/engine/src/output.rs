@@ -240,8 +240,18 @@ pub fn encode_pfm(film: &Film) -> Vec<u8> {
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so that a
-/// failure never leaves a half-written image.
+/// failure never leaves a half-written image and no reader ever sees one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    write_atomic_with(path, bytes, false)
+}
+
+/// [`write_atomic`], with the file flushed to the disk before the rename (`fsync`): it then
+/// also survives a crash of the machine, at the cost of a disk flush.
+pub fn write_atomic_durable(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    write_atomic_with(path, bytes, true)
+}
+
+fn write_atomic_with(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -257,13 +267,59 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        if sync {
+            f.sync_all()?;
+        }
+        drop(f);
+        replace(&tmp, path)?;
+        if sync {
+            // The rename itself is durable only once the directory is.
+            std::fs::File::open(dir)?.sync_all()?;
+        }
+        Ok::<_, std::io::Error>(())
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         format!("cannot write `{}`: {e}", path.display())
     })
+}
+
+/// Moves `tmp` to `path` in one step that readers see whole: the old file at `path`, if
+/// any, is left at `tmp` and removed. On Linux an existing `path` is swapped with `tmp`
+/// (`renameat2` with `RENAME_EXCHANGE`): a plain rename over an existing file makes ext4
+/// start writing the new file's blocks out inside the call (its `auto_da_alloc` guard for
+/// programs that never `fsync`), about a millisecond here; the swap is not so guarded.
+/// Durability is what [`write_atomic_durable`] is for.
+fn replace(tmp: &Path, path: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = |p: &Path| std::ffi::CString::new(p.as_os_str().as_bytes());
+        // Only a file is swapped: a swap would move a directory in the way aside, where a
+        // rename fails.
+        let is_file = std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_dir());
+        if let (true, Ok(from), Ok(to)) = (is_file, c(tmp), c(path)) {
+            // SAFETY: both are NUL-terminated strings that outlive the call.
+            let swapped = unsafe {
+                libc::renameat2(
+                    libc::AT_FDCWD,
+                    from.as_ptr(),
+                    libc::AT_FDCWD,
+                    to.as_ptr(),
+                    libc::RENAME_EXCHANGE,
+                )
+            } == 0;
+            if swapped {
+                // `tmp` now names the old image. If it cannot go, the new image is still
+                // in place; a stray hidden file is the lesser failure.
+                let _ = std::fs::remove_file(tmp);
+                return Ok(());
+            }
+            // No swap on this file system or kernel (EINVAL, ENOSYS), or the file went
+            // meanwhile: the plain rename below.
+        }
+    }
+    std::fs::rename(tmp, path)
 }
 
 #[cfg(test)]
@@ -372,5 +428,44 @@ mod tests {
         let b = encode_ppm(&q);
         assert!(b.starts_with(b"P6\n2 1\n255\n"));
         assert_eq!(&b[b.len() - 6..], &[1, 2, 3, 4, 5, 6]);
+    }
+
+    /// Files in `dir` other than the expected ones (a temporary left behind).
+    fn strays(dir: &Path, expected: &[&str]) -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| !expected.contains(&n.as_str()))
+            .collect()
+    }
+
+    #[test]
+    fn atomic_writes_create_and_replace_and_leave_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("raystage-write-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("img.ppm");
+        // A new file, then a longer and a shorter replacement (the swap must not keep any
+        // of the old bytes), plain and durable.
+        let contents: [&[u8]; 4] = [b"first", b"second, longer", b"3", b"fourth"];
+        for (i, bytes) in contents.iter().enumerate() {
+            if i % 2 == 0 {
+                write_atomic(&path, bytes).unwrap();
+            } else {
+                write_atomic_durable(&path, bytes).unwrap();
+            }
+            assert_eq!(&std::fs::read(&path).unwrap(), bytes);
+            assert_eq!(strays(&dir, &["img.ppm"]), Vec::<String>::new());
+        }
+        // A path whose directory is missing fails, and leaves nothing behind.
+        let err = write_atomic(&dir.join("no-such-dir").join("x.ppm"), b"x").unwrap_err();
+        assert!(err.contains("cannot write"), "{err}");
+        assert_eq!(strays(&dir, &["img.ppm"]), Vec::<String>::new());
+        // A directory in the way of the target: the error names it, the directory stays.
+        std::fs::create_dir_all(dir.join("taken")).unwrap();
+        let err = write_atomic(&dir.join("taken"), b"x").unwrap_err();
+        assert!(err.contains("taken"), "{err}");
+        assert!(dir.join("taken").is_dir());
+        assert_eq!(strays(&dir, &["img.ppm", "taken"]), Vec::<String>::new());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

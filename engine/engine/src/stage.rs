@@ -15,6 +15,8 @@ pub struct StageContext<'a> {
     pub resources: &'a mut Resources,
     /// [`crate::frame::Modes::force_all`]: do the work even where it changes nothing.
     pub force_all: bool,
+    /// [`crate::frame::Modes::sync_output`]: flush output files to the disk.
+    pub sync_output: bool,
 }
 
 /// A world stage: runs once per frame.

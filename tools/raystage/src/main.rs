@@ -280,6 +280,10 @@ struct RenderOptions {
     /// work: the baseline for measuring what leaving work out saves).
     #[arg(long)]
     force_all: bool,
+    /// Flush the image to the disk before renaming it into place, so that it also survives a
+    /// power cut (costs a disk flush; without it the file still appears whole or not at all)
+    #[arg(long)]
+    sync: bool,
     /// Sampler for random pixel positions, light samples and occlusion directions
     /// (overrides the scene's `sampler`).
     #[arg(long, value_parser = parse_sampler)]
@@ -391,6 +395,7 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
         // Only the summary, the error image and the JSON report read the estimate.
         no_error_estimate: quiet && o.error_image.is_none() && o.stats_json.is_none(),
         per_sample_shading: false,
+        sync_output: o.sync,
     });
     let pool = pool(threads)?;
     let report = match &progressive {

@@ -2,7 +2,9 @@
 
 use std::path::Path;
 
-use crate::output::{ImageFormat, Quantized, encode_pfm, encode_png, encode_ppm, write_atomic};
+use crate::output::{
+    ImageFormat, Quantized, encode_pfm, encode_png, encode_ppm, write_atomic, write_atomic_durable,
+};
 use crate::{Film, Need, Phase, Stage, StageContext, StageError};
 
 /// The stage.
@@ -41,7 +43,12 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
             encode_pfm(film)
         }
     };
-    write_atomic(path, &bytes).map_err(StageError::new)
+    if cx.sync_output {
+        write_atomic_durable(path, &bytes)
+    } else {
+        write_atomic(path, &bytes)
+    }
+    .map_err(StageError::new)
 }
 
 fn quantized<'a>(cx: &'a StageContext<'_>) -> Result<&'a Quantized, StageError> {
