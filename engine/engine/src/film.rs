@@ -14,13 +14,16 @@ pub struct Film {
 }
 
 impl Film {
-    /// A black film.
+    /// A black film. Its memory comes zeroed from the allocator, untouched: a large film's
+    /// fresh pages then fault in where the tile loop first writes them, on every thread,
+    /// instead of all here on one (`vec![Rgb::ZERO; n]` writes every byte: 5 ms of serial
+    /// page faults for 640x480 on the bench machine).
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
         Self {
             width,
             height,
-            pixels: vec![Rgb::ZERO; width as usize * height as usize],
+            pixels: zeroed(width as usize * height as usize),
         }
     }
 
@@ -35,3 +38,67 @@ impl Film {
 /// for dumps that need it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ImageSize(pub u32, pub u32);
+
+/// `n` black colours from `alloc_zeroed` (calloc: fresh pages are not written).
+fn zeroed(n: usize) -> Vec<Rgb> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let layout = std::alloc::Layout::array::<Rgb>(n).expect("film size overflows");
+    // SAFETY: `layout` has a non-zero size; all-zero bytes are a valid `Rgb` (three `+0.0`);
+    // the vector owns an allocation of exactly the layout it frees with (`n` elements).
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout);
+        if p.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        advise_huge_pages(p, layout.size());
+        Vec::from_raw_parts(p.cast::<Rgb>(), n, n)
+    }
+}
+
+/// Asks Linux to back the whole 2 MiB pages inside `len` bytes at `p` with transparent huge
+/// pages, before they are first written: a 640x480 film is then three or four page faults
+/// instead of some 1800 (each one a trip into the kernel, about 2 us on the bench machine).
+/// Advice only: the contents never depend on it, and a refusal changes nothing.
+fn advise_huge_pages(p: *mut u8, len: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE_PAGE: usize = 2 << 20;
+        let start = (p as usize).next_multiple_of(HUGE_PAGE);
+        let end = (p as usize + len) / HUGE_PAGE * HUGE_PAGE;
+        if end > start {
+            // SAFETY: the range lies inside the allocation just made, which nothing else
+            // refers to yet; madvise changes only its paging policy.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (p, len);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn new_films_are_black_whatever_their_size() {
+        // Empty, small (an ordinary allocation), and large enough for whole huge pages.
+        for (w, h) in [(0, 0), (0, 7), (3, 2), (1024, 1024)] {
+            let mut film = Film::new(w, h);
+            assert_eq!(film.pixels.len(), w as usize * h as usize);
+            assert!(film.pixels.iter().all(|p| *p == Rgb::ZERO), "{w}x{h}");
+            // Writable everywhere, and a clone equal (the allocation is an ordinary one).
+            for (i, p) in film.pixels.iter_mut().enumerate() {
+                *p = Rgb::splat(i as f64);
+            }
+            let copy = film.clone();
+            assert_eq!(copy, film);
+            if let Some(last) = film.pixels.last() {
+                assert_eq!(last.x, (w * h - 1) as f64);
+            }
+        }
+    }
+}
