@@ -258,6 +258,11 @@ fn bad(name: &str, text: &[u8], loc: Option<&str>, phrase: &str) {
     assert!(!o.status.success(), "{name}: must fail");
     assert!(!out.exists(), "{name}: no output file");
     assert!(!err.contains("panicked"), "{name}: {err}");
+    // One label per message: diagnostics carry their own `error:`.
+    assert!(
+        !err.contains("error: error"),
+        "{name}: doubled label in:\n{err}"
+    );
     if let Some(loc) = loc {
         let want = format!("bad.nic:{loc}");
         assert!(err.contains(&want), "{name}: expected {want} in:\n{err}");

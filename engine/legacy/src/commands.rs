@@ -117,6 +117,14 @@ const ALL: &[ObjectKind] = &[Plane, Sphere, Triangle, Poly, Light];
 const SURFACES: &[ObjectKind] = &[Plane, Sphere, Triangle, Poly];
 const METHODS: &[&str] = &["uniform", "random"];
 
+impl CommandSpec {
+    /// The help line of an error about this command's arguments, e.g.
+    /// "usage: `camera-zoom: s` (zoom factor, > 0)".
+    pub(crate) fn usage(&self) -> String {
+        format!("usage: `{} {}` ({})", self.name, self.form, self.help)
+    }
+}
+
 const fn row(
     name: &'static str,
     cmd: Cmd,

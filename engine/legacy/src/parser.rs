@@ -232,7 +232,7 @@ impl<'s> Parser<'s> {
             );
             self.push(
                 src.diag(Severity::Error, end, 1, msg)
-                    .with_help(format!("`{}` {}: {}", spec.name, spec.form, spec.help)),
+                    .with_help(spec.usage()),
             );
             return Ok(());
         }

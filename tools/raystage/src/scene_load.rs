@@ -65,22 +65,15 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
-/// Parses a legacy file, turning its diagnostics into one readable error.
+/// Parses a legacy file, turning its diagnostics into one readable error (rustc style:
+/// each with its label, a blank line between, the count at the end when several).
 pub fn parse_legacy(path: &Path) -> Result<raystage_legacy::LegacyScene> {
-    raystage_legacy::parse_file(path).map_err(|e| anyhow::anyhow!(legacy_error(&e)))
-}
-
-fn legacy_error(e: &raystage_legacy::LegacyError) -> String {
-    match e {
-        raystage_legacy::LegacyError::Parse(diags) => {
-            let mut s: Vec<String> = diags.iter().map(ToString::to_string).collect();
-            if s.is_empty() {
-                s.push(e.to_string());
-            }
-            s.join("\n")
+    raystage_legacy::parse_file(path).map_err(|e| match e {
+        raystage_legacy::LegacyError::Parse(ref d) if !d.is_empty() => {
+            anyhow::Error::new(crate::diagnostics::Labelled(e.to_string()))
         }
-        other => other.to_string(),
-    }
+        other => anyhow::anyhow!(other.to_string()),
+    })
 }
 
 /// Loads `path` into `engine` (replacing its world and settings).

@@ -7,7 +7,7 @@ impl Parser<'_> {
     pub(super) fn real(&mut self, src: &Src<'_>, spec: &CommandSpec, t: Token<'_>) -> Option<f64> {
         let bad = |what: String| {
             src.diag(Severity::Error, t.start, t.text.len(), what)
-                .with_help(format!("`{}` {}", spec.name, spec.form))
+                .with_help(spec.usage())
         };
         let d = match t.text.parse::<f64>() {
             Ok(x) if x.is_finite() && x.abs() <= MAX_MAGNITUDE => return Some(x),
@@ -75,7 +75,7 @@ impl Parser<'_> {
                     quote(t.text)
                 ),
             )
-            .with_help(format!("`{}` {}", spec.name, spec.form));
+            .with_help(spec.usage());
         self.push(d);
         None
     }
