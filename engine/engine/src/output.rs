@@ -183,16 +183,28 @@ impl ImageFormat {
 /// Encodes a quantised image as P6 PPM.
 #[must_use]
 pub fn encode_ppm(q: &Quantized) -> Vec<u8> {
-    let maxval = q.levels - 1;
-    let mut out = format!("P6\n{} {}\n{}\n", q.width, q.height, maxval).into_bytes();
-    if maxval < 256 {
-        out.extend(q.data.iter().map(|&v| v as u8));
-    } else {
-        for v in &q.data {
-            out.extend_from_slice(&v.to_be_bytes());
-        }
-    }
+    let mut out = Vec::with_capacity(q.data.len() * if q.levels > 256 { 2 } else { 1 } + 32);
+    write_ppm(q, &mut out).expect("writing to a vector cannot fail");
     out
+}
+
+/// Writes a quantised image as P6 PPM to `w`, a chunk of samples at a time (no copy of the
+/// whole image is made: for a file, its pages would be one more megabyte to fault in).
+pub fn write_ppm(q: &Quantized, w: &mut impl Write) -> std::io::Result<()> {
+    let maxval = q.levels - 1;
+    write!(w, "P6\n{} {}\n{}\n", q.width, q.height, maxval)?;
+    const CHUNK: usize = 1 << 15;
+    let mut buf = Vec::with_capacity(2 * CHUNK);
+    for chunk in q.data.chunks(CHUNK) {
+        buf.clear();
+        if maxval < 256 {
+            buf.extend(chunk.iter().map(|&v| v as u8));
+        } else {
+            buf.extend(chunk.iter().flat_map(|v| v.to_be_bytes()));
+        }
+        w.write_all(&buf)?;
+    }
+    Ok(())
 }
 
 /// Encodes a quantised image as PNG, rescaling `0..D` to the PNG's bit depth.
@@ -242,16 +254,21 @@ pub fn encode_pfm(film: &Film) -> Vec<u8> {
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so that a
 /// failure never leaves a half-written image and no reader ever sees one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    write_atomic_with(path, bytes, false)
+    write_atomic_with(path, false, |w| w.write_all(bytes))
 }
 
 /// [`write_atomic`], with the file flushed to the disk before the rename (`fsync`): it then
 /// also survives a crash of the machine, at the cost of a disk flush.
 pub fn write_atomic_durable(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    write_atomic_with(path, bytes, true)
+    write_atomic_with(path, true, |w| w.write_all(bytes))
 }
 
-fn write_atomic_with(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String> {
+/// [`write_atomic`] of what `fill` writes ([`write_atomic_durable`] if `durable`).
+pub fn write_atomic_with(
+    path: &Path,
+    durable: bool,
+    fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<(), String> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -266,13 +283,13 @@ fn write_atomic_with(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String
     ));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        if sync {
+        fill(&mut f)?;
+        if durable {
             f.sync_all()?;
         }
         drop(f);
         replace(&tmp, path)?;
-        if sync {
+        if durable {
             // The rename itself is durable only once the directory is.
             std::fs::File::open(dir)?.sync_all()?;
         }
@@ -467,5 +484,29 @@ mod tests {
         assert!(dir.join("taken").is_dir());
         assert_eq!(strays(&dir, &["img.ppm", "taken"]), Vec::<String>::new());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn ppm_samples_cross_the_write_chunks_whole_in_8_and_16_bits() {
+        // More samples than one chunk, an odd count, both sample widths.
+        for levels in [256u32, 4096] {
+            let (w, h) = (211u32, 97u32);
+            let data: Vec<u16> = (0..w * h * 3).map(|i| (i * 7919 % levels) as u16).collect();
+            let q = Quantized {
+                width: w,
+                height: h,
+                levels,
+                data,
+            };
+            let mut want = format!("P6\n{w} {h}\n{}\n", levels - 1).into_bytes();
+            for &v in &q.data {
+                if levels <= 256 {
+                    want.push(v as u8);
+                } else {
+                    want.extend_from_slice(&v.to_be_bytes());
+                }
+            }
+            assert_eq!(encode_ppm(&q), want, "{levels} levels");
+        }
     }
 }

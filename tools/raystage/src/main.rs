@@ -317,7 +317,14 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         anyhow::ensure!(n >= 1, "--threads must be at least 1");
         builder = builder.num_threads(n);
     }
-    builder.build().context("cannot start worker threads")
+    // The calling thread is one of the workers: one thread fewer to start, and with
+    // `--threads 1` none at all, so freeing memory sends no TLB-flush interrupts to an idle
+    // worker (each one a wake-up of another virtual CPU: up to a millisecond here). Rayon
+    // then leaks the pool's registry, which the process needs until it exits anyway.
+    builder
+        .use_current_thread()
+        .build()
+        .context("cannot start worker threads")
 }
 
 fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()> {

@@ -1,10 +1,9 @@
 //! `write-image`: the output file, written atomically.
 
+use std::io::Write;
 use std::path::Path;
 
-use crate::output::{
-    ImageFormat, Quantized, encode_pfm, encode_png, encode_ppm, write_atomic, write_atomic_durable,
-};
+use crate::output::{ImageFormat, Quantized, encode_pfm, encode_png, write_atomic_with, write_ppm};
 use crate::{Film, Need, Phase, Stage, StageContext, StageError};
 
 /// The stage.
@@ -31,22 +30,25 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
             .expect("planned with an output"),
     );
     let format = ImageFormat::from_path(path).map_err(StageError::new)?;
-    let bytes = match format {
+    let durable = cx.sync_output;
+    match format {
         // D > 256 gives a valid 16-bit PPM (the legacy program wrote invalid files there).
-        ImageFormat::Ppm => encode_ppm(quantized(cx)?),
-        ImageFormat::Png => encode_png(quantized(cx)?).map_err(StageError::new)?,
+        ImageFormat::Ppm => {
+            let q = quantized(cx)?;
+            write_atomic_with(path, durable, |f| write_ppm(q, f))
+        }
+        ImageFormat::Png => {
+            let bytes = encode_png(quantized(cx)?).map_err(StageError::new)?;
+            write_atomic_with(path, durable, |f| f.write_all(&bytes))
+        }
         ImageFormat::Pfm => {
             let film = cx
                 .resources
                 .get::<Film>()
                 .ok_or_else(|| StageError::new("no film"))?;
-            encode_pfm(film)
+            let bytes = encode_pfm(film);
+            write_atomic_with(path, durable, |f| f.write_all(&bytes))
         }
-    };
-    if cx.sync_output {
-        write_atomic_durable(path, &bytes)
-    } else {
-        write_atomic(path, &bytes)
     }
     .map_err(StageError::new)
 }
