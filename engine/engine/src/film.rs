@@ -52,31 +52,9 @@ fn zeroed(n: usize) -> Vec<Rgb> {
         if p.is_null() {
             std::alloc::handle_alloc_error(layout);
         }
-        advise_huge_pages(p, layout.size());
+        crate::pages::advise_huge_pages(p, layout.size());
         Vec::from_raw_parts(p.cast::<Rgb>(), n, n)
     }
-}
-
-/// Asks Linux to back the whole 2 MiB pages inside `len` bytes at `p` with transparent huge
-/// pages, before they are first written: a 640x480 film is then three or four page faults
-/// instead of some 1800 (each one a trip into the kernel, about 2 us on the bench machine).
-/// Advice only: the contents never depend on it, and a refusal changes nothing.
-fn advise_huge_pages(p: *mut u8, len: usize) {
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE_PAGE: usize = 2 << 20;
-        let start = (p as usize).next_multiple_of(HUGE_PAGE);
-        let end = (p as usize + len) / HUGE_PAGE * HUGE_PAGE;
-        if end > start {
-            // SAFETY: the range lies inside the allocation just made, which nothing else
-            // refers to yet; madvise changes only its paging policy.
-            unsafe {
-                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
-            }
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = (p, len);
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@ pub mod film;
 pub mod frame;
 pub mod geometry;
 pub mod output;
+mod pages;
 pub mod phase;
 pub mod plan;
 pub mod plugin;
