@@ -522,8 +522,13 @@ impl<'s> Parser<'s> {
                 .any(|e| e.message.starts_with("`resolution:"))
         {
             self.push(
-                eof.diag(Severity::Error, end, 1, "missing `resolution:` (required)")
-                    .with_help("add e.g. `resolution: 640 480 256` (width, height, output levels)"),
+                eof.diag(
+                    Severity::Error,
+                    end,
+                    1,
+                    "missing `resolution:` (required): the file ends without one",
+                )
+                .with_help("add e.g. `resolution: 640 480 256` (width, height, output levels)"),
             );
         }
         if self.focus.is_none()
@@ -537,7 +542,7 @@ impl<'s> Parser<'s> {
                     Severity::Error,
                     end,
                     1,
-                    "missing `camera-focus:` (required)",
+                    "missing `camera-focus:` (required): the file ends without one",
                 )
                 .with_help("add e.g. `camera-focus: 0 1 0` (the view direction)"),
             );
