@@ -251,8 +251,9 @@ pub fn encode_pfm(film: &Film) -> Vec<u8> {
     out
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so that a
-/// failure never leaves a half-written image and no reader ever sees one.
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then moved into place in
+/// one step (swapped with the old file, or renamed), so that a failure never leaves a
+/// half-written image and no reader ever sees one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     write_atomic_with(path, false, |w| w.write_all(bytes))
 }
