@@ -5,7 +5,9 @@
 # `date +%s%N` around each); the report gives each binary's minimum and median and the
 # median of the per-pair ratios NEW/OLD, with how many pairs NEW won. A drift of the
 # machine's speed moves both halves of a pair alike, so the ratio keeps its meaning when
-# single medians do not. Defaults: scenes/legacy/scene3.nic, 2 threads, 20 pairs.
+# single medians do not. Defaults: scenes/legacy/scene3.nic, 2 threads, 20 pairs. Extra
+# render options go in RENDER_ARGS, e.g. RENDER_ARGS="--stats-json /dev/null" (which also
+# turns on the error estimate, as a render with its summary does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 old=${1:?old binary}
@@ -18,7 +20,8 @@ trap 'rm -rf "$out"' EXIT
 time_ms() {
   local t0 t1
   t0=$(date +%s%N)
-  "$1" render "$scene" -o "$out/x.ppm" --threads "$threads" -q
+  # shellcheck disable=SC2086 # RENDER_ARGS is a list of words
+  "$1" render "$scene" -o "$out/x.ppm" --threads "$threads" -q ${RENDER_ARGS:-}
   t1=$(date +%s%N)
   echo $(((t1 - t0) / 1000))
 }

@@ -54,6 +54,9 @@ pub struct PixelAccumulator {
     pub n_1: u32,
 }
 
+// SAFETY: numbers only (`Rgb`s and `u32`s); zero bytes are the `Default` value.
+unsafe impl crate::pages::ZeroBits for PixelAccumulator {}
+
 impl PixelAccumulator {
     /// Adds another accumulator's samples.
     #[inline]

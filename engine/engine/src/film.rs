@@ -23,7 +23,7 @@ impl Film {
         Self {
             width,
             height,
-            pixels: zeroed(width as usize * height as usize),
+            pixels: crate::pages::zeroed_vec(width as usize * height as usize),
         }
     }
 
@@ -38,24 +38,6 @@ impl Film {
 /// for dumps that need it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ImageSize(pub u32, pub u32);
-
-/// `n` black colours from `alloc_zeroed` (calloc: fresh pages are not written).
-fn zeroed(n: usize) -> Vec<Rgb> {
-    if n == 0 {
-        return Vec::new();
-    }
-    let layout = std::alloc::Layout::array::<Rgb>(n).expect("film size overflows");
-    // SAFETY: `layout` has a non-zero size; all-zero bytes are a valid `Rgb` (three `+0.0`);
-    // the vector owns an allocation of exactly the layout it frees with (`n` elements).
-    unsafe {
-        let p = std::alloc::alloc_zeroed(layout);
-        if p.is_null() {
-            std::alloc::handle_alloc_error(layout);
-        }
-        crate::pages::advise_huge_pages(p, layout.size());
-        Vec::from_raw_parts(p.cast::<Rgb>(), n, n)
-    }
-}
 
 #[cfg(test)]
 mod tests {

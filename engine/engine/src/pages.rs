@@ -1,7 +1,9 @@
-//! Paging advice for large buffers (Linux): huge pages for memory that many threads fill. A
-//! page fault is a trip into the kernel, about 2 us each on the bench machine; a 640x480 film
-//! is some 1,800 of them in 4 KiB pages. Advice only: the contents never depend on it, and a
-//! refusal (another system, huge pages turned off) changes nothing. (Making a buffer's pages
+//! Large per-pixel buffers: allocated zeroed and untouched, so that their pages fault in where
+//! the tile loop first writes them, on every thread, rather than all at once on one; and on
+//! Linux advised as huge pages. A page fault is a trip into the kernel, about 2 us each on
+//! the bench machine; a 640x480 film is some 1,800 of them in 4 KiB pages. The advice never
+//! changes the contents, and a refusal (another system, huge pages turned off) changes
+//! nothing. (Making a buffer's pages
 //! in one call, `MADV_POPULATE_WRITE`, measured no cheaper than faulting them: the cost is
 //! in allocating and zeroing each page, not in the trip.)
 
@@ -23,4 +25,35 @@ pub(crate) fn advise_huge_pages(p: *mut u8, len: usize) {
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (p, len);
+}
+
+/// Types for which all-zero bytes are a valid value (the value `Default` gives).
+///
+/// # Safety
+/// Every bit of the type's representation must be allowed to be zero: plain numbers and
+/// structures of them, no references, `NonZero`s or enums without a zero discriminant.
+pub(crate) unsafe trait ZeroBits: Sized {}
+
+// SAFETY: three `f64`s; zero bytes are `+0.0`.
+unsafe impl ZeroBits for raystage_core::Rgb {}
+
+/// `n` zero values from `alloc_zeroed` (calloc: fresh pages are not written), their whole
+/// huge pages advised ([`advise_huge_pages`]).
+pub(crate) fn zeroed_vec<T: ZeroBits>(n: usize) -> Vec<T> {
+    let Ok(layout) = std::alloc::Layout::array::<T>(n) else {
+        panic!("a buffer of {n} elements overflows the address space")
+    };
+    if layout.size() == 0 {
+        return Vec::new();
+    }
+    // SAFETY: `layout` has a non-zero size; all-zero bytes are a valid `T` (`ZeroBits`); the
+    // vector owns an allocation of exactly the layout it frees with (`n` elements of `T`).
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout);
+        if p.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        advise_huge_pages(p, layout.size());
+        Vec::from_raw_parts(p.cast::<T>(), n, n)
+    }
 }

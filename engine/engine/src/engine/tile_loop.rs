@@ -39,96 +39,106 @@ impl Engine {
         let progress = self.progress.clone();
         let band_len = (w * TILE_HEIGHT) as usize;
         let n = tile_stages.len();
-        type BandResult = (
-            Vec<Duration>,
-            Counters,
-            Option<CaptureBuffers>,
-            Vec<crate::error_estimate::PixelAccumulator>,
-        );
-        let results: Vec<BandResult> = film
-            .pixels
-            .par_chunks_mut(band_len.max(1))
-            .enumerate()
-            .map(|(band, out)| {
-                let mut tile = Tile::new(w, spp);
-                if modes.capture {
-                    tile.capture = Some(Box::default());
+        type BandResult = (Vec<Duration>, Counters, Option<CaptureBuffers>);
+        // The per-pixel sums, whole-image like the film (and like it allocated untouched):
+        // each band fills its own rows in place.
+        let mut pixel_sums: Vec<crate::error_estimate::PixelAccumulator> = if estimate {
+            crate::pages::zeroed_vec(w as usize * h as usize)
+        } else {
+            Vec::new()
+        };
+        let band = |band: usize,
+                    out: &mut [raystage_core::Rgb],
+                    band_stats: &mut [crate::error_estimate::PixelAccumulator]|
+         -> BandResult {
+            let mut tile = Tile::new(w, spp);
+            if modes.capture {
+                tile.capture = Some(Box::default());
+            }
+            let mut band_capture = modes.capture.then(CaptureBuffers::default);
+            let mut times = vec![Duration::ZERO; n];
+            let y0 = band as u32 * TILE_HEIGHT;
+            let th = TILE_HEIGHT.min(h - y0);
+            let band_pixels = (w * th) as usize;
+            let mut x0 = 0;
+            while x0 < w {
+                let tw = TILE_WIDTH.min(w - x0);
+                tile.reset(x0, y0, tw, th);
+                for (k, (_, f)) in tile_stages.iter().enumerate() {
+                    let t = Instant::now();
+                    f(&frame, &mut tile);
+                    times[k] += t.elapsed();
                 }
-                let mut band_capture = modes.capture.then(CaptureBuffers::default);
-                let mut times = vec![Duration::ZERO; n];
-                let y0 = band as u32 * TILE_HEIGHT;
-                let th = TILE_HEIGHT.min(h - y0);
-                let band_pixels = (w * th) as usize;
-                let mut band_stats = if estimate {
-                    vec![crate::error_estimate::PixelAccumulator::default(); band_pixels]
-                } else {
-                    Vec::new()
+                let src = match film_from {
+                    Some(FilmSource::Pixels) => &tile.pixels,
+                    Some(FilmSource::Samples) => &tile.samples,
+                    None => &tile.pixels,
                 };
-                let mut x0 = 0;
-                while x0 < w {
-                    let tw = TILE_WIDTH.min(w - x0);
-                    tile.reset(x0, y0, tw, th);
-                    for (k, (_, f)) in tile_stages.iter().enumerate() {
-                        let t = Instant::now();
-                        f(&frame, &mut tile);
-                        times[k] += t.elapsed();
-                    }
-                    let src = match film_from {
-                        Some(FilmSource::Pixels) => &tile.pixels,
-                        Some(FilmSource::Samples) => &tile.samples,
-                        None => &tile.pixels,
-                    };
-                    let at = |i: usize| {
-                        let (x, y) = tile.pixel_xy(i);
-                        ((y - y0) * w + x) as usize
-                    };
-                    if estimate {
-                        crate::error_estimate::accumulate_tile(&tile, &set, &mut band_stats, at);
-                    }
-                    if film_from.is_some() {
-                        debug_assert_eq!(src.len(), tile.pixel_count());
-                        for (i, c) in src.iter().enumerate() {
-                            out[at(i)] = *c;
-                        }
-                    }
-                    if let (Some(band), Some(t)) = (&mut band_capture, &tile.capture) {
-                        scatter(&mut band.depth, &t.depth, band_pixels, f32::INFINITY, at);
-                        scatter(&mut band.normal, &t.normal, band_pixels, [0.0; 3], at);
-                        scatter(&mut band.object, &t.object, band_pixels, -1, at);
-                        scatter(&mut band.direct, &t.direct, band_pixels, [0.0; 3], at);
-                        scatter(
-                            &mut band.light_samples,
-                            &t.light_samples,
-                            band_pixels,
-                            0,
-                            at,
-                        );
-                        scatter(
-                            &mut band.reflection_depth,
-                            &t.reflection_depth,
-                            band_pixels,
-                            0,
-                            at,
-                        );
-                        scatter(&mut band.variance, &t.variance, band_pixels, 0.0, at);
-                    }
-                    x0 += tw;
+                let at = |i: usize| {
+                    let (x, y) = tile.pixel_xy(i);
+                    ((y - y0) * w + x) as usize
+                };
+                if estimate {
+                    crate::error_estimate::accumulate_tile(&tile, &set, band_stats, at);
                 }
-                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if let Some(p) = &progress {
-                    p(d, bands);
+                if film_from.is_some() {
+                    debug_assert_eq!(src.len(), tile.pixel_count());
+                    for (i, c) in src.iter().enumerate() {
+                        out[at(i)] = *c;
+                    }
                 }
-                (times, tile.counters, band_capture, band_stats)
-            })
-            .collect();
+                if let (Some(band), Some(t)) = (&mut band_capture, &tile.capture) {
+                    scatter(&mut band.depth, &t.depth, band_pixels, f32::INFINITY, at);
+                    scatter(&mut band.normal, &t.normal, band_pixels, [0.0; 3], at);
+                    scatter(&mut band.object, &t.object, band_pixels, -1, at);
+                    scatter(&mut band.direct, &t.direct, band_pixels, [0.0; 3], at);
+                    scatter(
+                        &mut band.light_samples,
+                        &t.light_samples,
+                        band_pixels,
+                        0,
+                        at,
+                    );
+                    scatter(
+                        &mut band.reflection_depth,
+                        &t.reflection_depth,
+                        band_pixels,
+                        0,
+                        at,
+                    );
+                    scatter(&mut band.variance, &t.variance, band_pixels, 0.0, at);
+                }
+                x0 += tw;
+            }
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if let Some(p) = &progress {
+                p(d, bands);
+            }
+            (times, tile.counters, band_capture)
+        };
+        let chunk = band_len.max(1);
+        let results: Vec<BandResult> = if estimate {
+            film.pixels
+                .par_chunks_mut(chunk)
+                .zip(pixel_sums.par_chunks_mut(chunk))
+                .enumerate()
+                .map(|(i, (out, sums))| band(i, out, sums))
+                .collect()
+        } else {
+            film.pixels
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .map(|(i, out)| band(i, out, &mut []))
+                .collect()
+        };
         let shaded = tile_stages
             .iter()
             .any(|(i, _)| self.stages[*i].writes.contains(&"sample-radiance"));
-        let mut stats = (shaded && estimate).then(|| crate::error_estimate::PixelStats {
+        let stats = (shaded && estimate).then(|| crate::error_estimate::PixelStats {
             width: w,
             height: h,
             paired: set.paired(),
-            pixels: Vec::with_capacity(w as usize * h as usize),
+            pixels: pixel_sums,
         });
         let mut times = vec![Duration::ZERO; n];
         let mut counters = Counters::default();
@@ -137,10 +147,7 @@ impl Engine {
             height: h,
             ..FrameCapture::default()
         });
-        for (tb, cb, band, band_stats) in results {
-            if let Some(s) = &mut stats {
-                s.pixels.extend(band_stats);
-            }
+        for (tb, cb, band) in results {
             for (a, b) in times.iter_mut().zip(tb) {
                 *a += b;
             }
