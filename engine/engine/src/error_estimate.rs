@@ -273,23 +273,38 @@ impl std::fmt::Display for ErrorEstimate {
     }
 }
 
-/// Adds a tile's shaded samples to its band's accumulators (`at` maps the tile's pixel index
-/// to the band's); `set` says which replicate each sample is in.
+/// Adds a tile's shaded samples to its band's accumulators (`band_width` pixels a row, the
+/// band's first row the tile's); `set` says which replicate each sample is in.
 pub fn accumulate_tile(
     tile: &Tile,
     set: &SampleSet,
     band: &mut [PixelAccumulator],
-    at: impl Fn(usize) -> usize,
+    band_width: usize,
 ) {
     let spp = tile.spp as usize;
     if tile.samples.len() != tile.pixel_count() * spp {
         return; // shading did not run
     }
-    for i in 0..tile.pixel_count() {
-        let a = &mut band[at(i)];
-        for (s, k) in (i * spp..(i + 1) * spp).enumerate() {
-            if tile.valid[k] {
-                a.add(tile.samples[k], set.replicate(s as u32));
+    let (tw, th, x0) = (tile.width as usize, tile.height as usize, tile.x0 as usize);
+    let paired = set.paired();
+    for ty in 0..th {
+        let row = &mut band[ty * band_width + x0..][..tw];
+        for (tx, a) in row.iter_mut().enumerate() {
+            let i = ty * tw + tx;
+            let samples = &tile.samples[i * spp..(i + 1) * spp];
+            let valid = &tile.valid[i * spp..(i + 1) * spp];
+            // Dropped samples add `+0`, which changes no sum (each starts at `+0`, and a sum
+            // in round-to-nearest is never `-0` then): the sums are those of the finite
+            // samples in order, without a branch per sample.
+            for (s, (&c, &ok)) in samples.iter().zip(valid).enumerate() {
+                let c = if ok { c } else { Rgb::ZERO };
+                a.sum += c;
+                a.sum_sq += c * c;
+                a.n += u32::from(ok);
+                if paired && set.replicate(s as u32) == 1 {
+                    a.sum_1 += c;
+                    a.n_1 += u32::from(ok);
+                }
             }
         }
     }

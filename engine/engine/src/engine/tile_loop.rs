@@ -79,12 +79,14 @@ impl Engine {
                     ((y - y0) * w + x) as usize
                 };
                 if estimate {
-                    crate::error_estimate::accumulate_tile(&tile, &set, band_stats, at);
+                    crate::error_estimate::accumulate_tile(&tile, &set, band_stats, w as usize);
                 }
                 if film_from.is_some() {
                     debug_assert_eq!(src.len(), tile.pixel_count());
-                    for (i, c) in src.iter().enumerate() {
-                        out[at(i)] = *c;
+                    // Row by row (`at` divides by the tile width for every pixel).
+                    let (tw, x0) = (tw as usize, x0 as usize);
+                    for (r, row) in src.chunks_exact(tw).enumerate() {
+                        out[r * w as usize + x0..][..tw].copy_from_slice(row);
                     }
                 }
                 if let (Some(band), Some(t)) = (&mut band_capture, &tile.capture) {
