@@ -48,14 +48,40 @@ pub struct PixelAccumulator {
     pub sum_sq: Rgb,
     /// Number of finite samples.
     pub n: u32,
-    /// Sum of the samples of replicate 1 (replicate 0 is the rest; zero unless paired).
-    pub sum_1: Rgb,
-    /// Number of finite samples of replicate 1.
-    pub n_1: u32,
 }
 
-// SAFETY: numbers only (`Rgb`s and `u32`s); zero bytes are the `Default` value.
+// SAFETY: numbers only (`Rgb`s and a `u32`); zero bytes are the `Default` value.
 unsafe impl crate::pages::ZeroBits for PixelAccumulator {}
+
+/// Running sums of one pixel's finite samples of replicate 1 (replicate 0 is the rest), kept
+/// only for paired samples ([`SampleSet::paired`]): apart from [`PixelAccumulator`], so
+/// that unpaired renders (the default) do not carry, zero and read them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReplicateSums {
+    /// Sum of the samples of replicate 1.
+    pub sum: Rgb,
+    /// Number of finite samples of replicate 1.
+    pub n: u32,
+}
+
+// SAFETY: numbers only (an `Rgb` and a `u32`); zero bytes are the `Default` value.
+unsafe impl crate::pages::ZeroBits for ReplicateSums {}
+
+impl ReplicateSums {
+    /// The replicate estimate of the mean's squared error per channel,
+    /// `(A - B)^2 n_A n_B / n^2`, with `all` the pixel's sums over both replicates; `None`
+    /// unless both replicates have samples.
+    #[must_use]
+    pub fn variance(&self, all: &PixelAccumulator) -> Option<Rgb> {
+        let n0 = all.n - self.n;
+        if n0 == 0 || self.n == 0 {
+            return None;
+        }
+        let (n0, n1, n) = (f64::from(n0), f64::from(self.n), f64::from(all.n));
+        let d = (all.sum - self.sum) / n0 - self.sum / n1;
+        Some(d * d * (n0 * n1 / (n * n)))
+    }
+}
 
 impl PixelAccumulator {
     /// Adds another accumulator's samples.
@@ -64,20 +90,14 @@ impl PixelAccumulator {
         self.sum += o.sum;
         self.sum_sq += o.sum_sq;
         self.n += o.n;
-        self.sum_1 += o.sum_1;
-        self.n_1 += o.n_1;
     }
 
-    /// Adds one finite sample of `replicate` (0 or 1).
+    /// Adds one finite sample.
     #[inline]
-    pub fn add(&mut self, c: Rgb, replicate: usize) {
+    pub fn add(&mut self, c: Rgb) {
         self.sum += c;
         self.sum_sq += c * c;
         self.n += 1;
-        if replicate == 1 {
-            self.sum_1 += c;
-            self.n_1 += 1;
-        }
     }
 
     /// Mean of the samples (black without samples, as `reduce-supersamples`).
@@ -103,19 +123,6 @@ impl PixelAccumulator {
         let var = ((self.sum_sq - self.sum * m) / (n - 1.0)).max(Rgb::ZERO);
         Some(var / n)
     }
-
-    /// The replicate estimate of the mean's squared error per channel,
-    /// `(A - B)^2 n_A n_B / n^2`; `None` unless both replicates have samples.
-    #[must_use]
-    pub fn replicate_variance(&self) -> Option<Rgb> {
-        let n0 = self.n - self.n_1;
-        if n0 == 0 || self.n_1 == 0 {
-            return None;
-        }
-        let (n0, n1, n) = (f64::from(n0), f64::from(self.n_1), f64::from(self.n));
-        let d = (self.sum - self.sum_1) / n0 - self.sum_1 / n1;
-        Some(d * d * (n0 * n1 / (n * n)))
-    }
 }
 
 /// Per-pixel sums over everything rendered so far (all passes), in raster order. Present in
@@ -131,14 +138,21 @@ pub struct PixelStats {
     pub paired: bool,
     /// One accumulator per pixel.
     pub pixels: Vec<PixelAccumulator>,
+    /// One replicate-1 accumulator per pixel when `paired`; empty otherwise.
+    pub replicates: Vec<ReplicateSums>,
 }
 
 impl PixelStats {
     /// Adds another run's sums pixel by pixel (same size).
     pub fn merge(&mut self, o: &Self) {
         assert_eq!(self.pixels.len(), o.pixels.len(), "image sizes differ");
+        assert_eq!(self.replicates.len(), o.replicates.len(), "pairings differ");
         for (a, b) in self.pixels.iter_mut().zip(&o.pixels) {
             a.merge(b);
+        }
+        for (a, b) in self.replicates.iter_mut().zip(&o.replicates) {
+            a.sum += b.sum;
+            a.n += b.n;
         }
     }
 
@@ -160,8 +174,8 @@ impl PixelStats {
             return None;
         }
         let (mut v, mut u, mut v_rel, mut u_rel) = (0.0, 0.0, 0.0, 0.0);
-        for p in &self.pixels {
-            let (Some(a), Some(b)) = (p.replicate_variance(), p.mean_variance()) else {
+        for (p, r) in self.pixels.iter().zip(&self.replicates) {
+            let (Some(a), Some(b)) = (r.variance(p), p.mean_variance()) else {
                 continue;
             };
             let w = (p.mean() * p.mean() + RELATIVE_EPSILON).recip();
@@ -274,11 +288,13 @@ impl std::fmt::Display for ErrorEstimate {
 }
 
 /// Adds a tile's shaded samples to its band's accumulators (`band_width` pixels a row, the
-/// band's first row the tile's); `set` says which replicate each sample is in.
+/// band's first row the tile's), and to `replicates`' when paired (empty otherwise); `set`
+/// says which replicate each sample is in.
 pub fn accumulate_tile(
     tile: &Tile,
     set: &SampleSet,
     band: &mut [PixelAccumulator],
+    replicates: &mut [ReplicateSums],
     band_width: usize,
 ) {
     let spp = tile.spp as usize;
@@ -286,24 +302,31 @@ pub fn accumulate_tile(
         return; // shading did not run
     }
     let (tw, th, x0) = (tile.width as usize, tile.height as usize, tile.x0 as usize);
-    let paired = set.paired();
+    let paired = !replicates.is_empty();
+    debug_assert_eq!(paired, set.paired(), "replicate sums exactly when paired");
     for ty in 0..th {
-        let row = &mut band[ty * band_width + x0..][..tw];
-        for (tx, a) in row.iter_mut().enumerate() {
+        let start = ty * band_width + x0;
+        for tx in 0..tw {
             let i = ty * tw + tx;
             let samples = &tile.samples[i * spp..(i + 1) * spp];
             let valid = &tile.valid[i * spp..(i + 1) * spp];
             // Dropped samples add `+0`, which changes no sum (each starts at `+0`, and a sum
             // in round-to-nearest is never `-0` then): the sums are those of the finite
             // samples in order, without a branch per sample.
-            for (s, (&c, &ok)) in samples.iter().zip(valid).enumerate() {
+            let a = &mut band[start + tx];
+            for (&c, &ok) in samples.iter().zip(valid) {
                 let c = if ok { c } else { Rgb::ZERO };
                 a.sum += c;
                 a.sum_sq += c * c;
                 a.n += u32::from(ok);
-                if paired && set.replicate(s as u32) == 1 {
-                    a.sum_1 += c;
-                    a.n_1 += u32::from(ok);
+            }
+            if paired {
+                let r = &mut replicates[start + tx];
+                for (s, (&c, &ok)) in samples.iter().zip(valid).enumerate() {
+                    if set.replicate(s as u32) == 1 {
+                        r.sum += if ok { c } else { Rgb::ZERO };
+                        r.n += u32::from(ok);
+                    }
                 }
             }
         }
@@ -376,38 +399,45 @@ pub struct ProgressiveSummary {
 mod tests {
     use super::*;
 
-    fn pixel(samples: &[(f64, usize)]) -> PixelAccumulator {
-        let mut a = PixelAccumulator::default();
-        for &(v, r) in samples {
-            a.add(Rgb::splat(v), r);
+    fn pixel(samples: &[(f64, usize)]) -> (PixelAccumulator, ReplicateSums) {
+        let (mut a, mut r) = (PixelAccumulator::default(), ReplicateSums::default());
+        for &(v, k) in samples {
+            a.add(Rgb::splat(v));
+            if k == 1 {
+                r.sum += Rgb::splat(v);
+                r.n += 1;
+            }
         }
-        a
+        (a, r)
     }
 
     #[test]
     fn replicate_variance_is_the_spread_of_the_two_means() {
         // A = 1 (samples 0, 2), B = 3 (samples 4, 2): (A - B)^2 / 4 = 1.
-        let p = pixel(&[(0.0, 0), (4.0, 1), (2.0, 0), (2.0, 1)]);
-        assert_eq!(p.replicate_variance(), Some(Rgb::splat(1.0)));
+        let (p, r) = pixel(&[(0.0, 0), (4.0, 1), (2.0, 0), (2.0, 1)]);
+        assert_eq!(r.variance(&p), Some(Rgb::splat(1.0)));
         assert_eq!(p.mean(), Rgb::splat(2.0));
         // Sample variance 8/3, over n = 4.
         assert!((p.mean_variance().unwrap().x - 2.0 / 3.0).abs() < 1e-12);
-        assert_eq!(pixel(&[(1.0, 0), (2.0, 0)]).replicate_variance(), None);
+        let (p, r) = pixel(&[(1.0, 0), (2.0, 0)]);
+        assert_eq!(r.variance(&p), None);
     }
 
     #[test]
     fn paired_estimate_rescales_the_sample_variance() {
-        let a = pixel(&[(0.0, 0), (4.0, 1), (2.0, 0), (2.0, 1)]);
-        let b = pixel(&[(1.0, 0), (1.0, 1), (5.0, 0), (5.0, 1)]); // A = B: no spread
+        let (a, ra) = pixel(&[(0.0, 0), (4.0, 1), (2.0, 0), (2.0, 1)]);
+        let (b, rb) = pixel(&[(1.0, 0), (1.0, 1), (5.0, 0), (5.0, 1)]); // A = B: no spread
         let mut stats = PixelStats {
             width: 2,
             height: 1,
             paired: false,
             pixels: vec![a, b],
+            replicates: Vec::new(),
         };
         let plain = stats.estimate().unwrap();
         assert_eq!(plain.scale, None);
         stats.paired = true;
+        stats.replicates = vec![ra, rb];
         let e = stats.estimate().unwrap();
         // sum v = 1 + 0, sum s^2/n = 2/3 + 4/3 per channel: scale 1/2, rms sqrt(mean v).
         let s = e.scale.unwrap();

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::Engine;
+use crate::error_estimate::{PixelAccumulator, ReplicateSums};
 use crate::frame::{CaptureBuffers, FrameCapture, TILE_HEIGHT, TILE_WIDTH};
 use crate::stage::TileFn;
 use crate::{Counters, Film, FrameContext, Tile};
@@ -42,14 +43,22 @@ impl Engine {
         type BandResult = (Vec<Duration>, Counters, Option<CaptureBuffers>);
         // The per-pixel sums, whole-image like the film (and like it allocated untouched):
         // each band fills its own rows in place.
-        let mut pixel_sums: Vec<crate::error_estimate::PixelAccumulator> = if estimate {
-            crate::pages::zeroed_vec(w as usize * h as usize)
+        let pixels = w as usize * h as usize;
+        let mut pixel_sums: Vec<PixelAccumulator> = if estimate {
+            crate::pages::zeroed_vec(pixels)
+        } else {
+            Vec::new()
+        };
+        let paired = estimate && set.paired();
+        let mut replicates: Vec<ReplicateSums> = if paired {
+            crate::pages::zeroed_vec(pixels)
         } else {
             Vec::new()
         };
         let band = |band: usize,
                     out: &mut [raystage_core::Rgb],
-                    band_stats: &mut [crate::error_estimate::PixelAccumulator]|
+                    band_stats: &mut [PixelAccumulator],
+                    band_replicates: &mut [ReplicateSums]|
          -> BandResult {
             let mut tile = Tile::new(w, spp);
             if modes.capture {
@@ -79,7 +88,13 @@ impl Engine {
                     ((y - y0) * w + x) as usize
                 };
                 if estimate {
-                    crate::error_estimate::accumulate_tile(&tile, &set, band_stats, w as usize);
+                    crate::error_estimate::accumulate_tile(
+                        &tile,
+                        &set,
+                        band_stats,
+                        band_replicates,
+                        w as usize,
+                    );
                 }
                 if film_from.is_some() {
                     debug_assert_eq!(src.len(), tile.pixel_count());
@@ -119,18 +134,24 @@ impl Engine {
             (times, tile.counters, band_capture)
         };
         let chunk = band_len.max(1);
-        let results: Vec<BandResult> = if estimate {
-            film.pixels
-                .par_chunks_mut(chunk)
+        let films = film.pixels.par_chunks_mut(chunk);
+        let results: Vec<BandResult> = if paired {
+            films
+                .zip(pixel_sums.par_chunks_mut(chunk))
+                .zip(replicates.par_chunks_mut(chunk))
+                .enumerate()
+                .map(|(i, ((out, sums), reps))| band(i, out, sums, reps))
+                .collect()
+        } else if estimate {
+            films
                 .zip(pixel_sums.par_chunks_mut(chunk))
                 .enumerate()
-                .map(|(i, (out, sums))| band(i, out, sums))
+                .map(|(i, (out, sums))| band(i, out, sums, &mut []))
                 .collect()
         } else {
-            film.pixels
-                .par_chunks_mut(chunk)
+            films
                 .enumerate()
-                .map(|(i, out)| band(i, out, &mut []))
+                .map(|(i, out)| band(i, out, &mut [], &mut []))
                 .collect()
         };
         let shaded = tile_stages
@@ -141,6 +162,7 @@ impl Engine {
             height: h,
             paired: set.paired(),
             pixels: pixel_sums,
+            replicates,
         });
         let mut times = vec![Duration::ZERO; n];
         let mut counters = Counters::default();
