@@ -68,6 +68,20 @@ pub struct ReplicateSums {
 unsafe impl crate::pages::ZeroBits for ReplicateSums {}
 
 impl ReplicateSums {
+    /// Adds another accumulator's samples.
+    #[inline]
+    pub fn merge(&mut self, o: &Self) {
+        self.sum += o.sum;
+        self.n += o.n;
+    }
+
+    /// Adds one finite sample of replicate 1.
+    #[inline]
+    pub fn add(&mut self, c: Rgb) {
+        self.sum += c;
+        self.n += 1;
+    }
+
     /// The replicate estimate of the mean's squared error per channel,
     /// `(A - B)^2 n_A n_B / n^2`, with `all` the pixel's sums over both replicates; `None`
     /// unless both replicates have samples.
@@ -151,8 +165,7 @@ impl PixelStats {
             a.merge(b);
         }
         for (a, b) in self.replicates.iter_mut().zip(&o.replicates) {
-            a.sum += b.sum;
-            a.n += b.n;
+            a.merge(b);
         }
     }
 
@@ -404,8 +417,7 @@ mod tests {
         for &(v, k) in samples {
             a.add(Rgb::splat(v));
             if k == 1 {
-                r.sum += Rgb::splat(v);
-                r.n += 1;
+                r.add(Rgb::splat(v));
             }
         }
         (a, r)
