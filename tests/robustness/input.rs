@@ -441,10 +441,10 @@ fn case_54_quantisation_of_out_of_range_values() {
         let film = Film {
             width: 1,
             height: 1,
-            pixels: vec![DVec3::splat(v)],
+            pixels: vec![DVec3::splat(v)].into(),
         };
         let out = quantize_dither(&film, 256);
-        assert_eq!(out.data, vec![q; 3], "value {v}");
+        assert_eq!(&out.data[..], &[q; 3], "value {v}");
     }
 }
 
@@ -461,7 +461,7 @@ fn case_55_dithering_at_extreme_values() {
     let film = Film {
         width: 64,
         height: 64,
-        pixels: pixels.clone(),
+        pixels: pixels.clone().into(),
     };
     let out = quantize_dither(&film, 256);
     for (i, p) in pixels.iter().enumerate() {

@@ -16,8 +16,7 @@
 use std::alloc::{Layout, alloc, dealloc, handle_alloc_error};
 use std::ptr::NonNull;
 
-/// One transparent huge page on x86-64 Linux.
-const HUGE_PAGE: usize = 2 << 20;
+use crate::huge_pages::{HUGE_PAGE, HUGE_PAGES_AVAILABLE, map_huge, unmap_huge};
 
 /// The array. Only what the BVH needs: push, slice access, clone.
 pub(crate) struct Buf<T: Copy> {
@@ -92,7 +91,9 @@ impl<T: Copy> Buf<T> {
         // `bytes(cap)` reproduces the allocation: `cap` was derived from it.
         let (bytes, huge) = Self::bytes(self.cap);
         if huge {
-            unmap_huge(self.ptr.as_ptr().cast(), bytes);
+            // SAFETY: made by `map_huge` with these bytes; the buffer is being replaced or
+            // dropped, so nothing uses it any more.
+            unsafe { unmap_huge(self.ptr.as_ptr().cast(), bytes) };
         } else {
             let layout = Layout::from_size_align(bytes, align_of::<T>()).expect("BVH array layout");
             // SAFETY: allocated in `grow_to` with this layout.
@@ -150,71 +151,6 @@ impl<T: Copy + std::fmt::Debug> std::fmt::Debug for Buf<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_list().entries(self.iter()).finish()
     }
-}
-
-/// Huge-page backed arrays exist on Linux only (`mmap` + `madvise(MADV_HUGEPAGE)`);
-/// elsewhere every array is an ordinary allocation.
-const HUGE_PAGES_AVAILABLE: bool = cfg!(target_os = "linux");
-
-/// `bytes` (a multiple of [`HUGE_PAGE`]) of fresh, zeroed, 2 MiB aligned
-/// anonymous memory, its first `advise` bytes marked `MADV_HUGEPAGE` before
-/// anything touches them. The mapping is made one page larger and trimmed to
-/// the aligned part.
-#[cfg(target_os = "linux")]
-fn map_huge(bytes: usize, advise: usize) -> *mut u8 {
-    let total = bytes + HUGE_PAGE;
-    // SAFETY: an anonymous private mapping at an address the kernel picks
-    // aliases no existing memory.
-    let base = unsafe {
-        libc::mmap(
-            std::ptr::null_mut(),
-            total,
-            libc::PROT_READ | libc::PROT_WRITE,
-            libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
-            -1,
-            0,
-        )
-    };
-    if base == libc::MAP_FAILED {
-        handle_alloc_error(Layout::from_size_align(bytes, HUGE_PAGE).expect("layout"));
-    }
-    let base = base as usize;
-    let start = base.next_multiple_of(HUGE_PAGE);
-    // SAFETY: both ranges lie inside the mapping just made and nothing else
-    // refers to them; madvise changes only the paging policy of our range.
-    // Failures of either are harmless (a little unused address space; no
-    // huge pages), so the results are ignored.
-    unsafe {
-        if start > base {
-            libc::munmap(base as *mut libc::c_void, start - base);
-        }
-        let end = start + bytes;
-        if base + total > end {
-            libc::munmap(end as *mut libc::c_void, base + total - end);
-        }
-        if advise > 0 {
-            libc::madvise(start as *mut libc::c_void, advise, libc::MADV_HUGEPAGE);
-        }
-    }
-    start as *mut u8
-}
-
-/// Releases a [`map_huge`] mapping.
-#[cfg(target_os = "linux")]
-fn unmap_huge(p: *mut u8, bytes: usize) {
-    // SAFETY: `p..p + bytes` is a mapping made by `map_huge` that the caller
-    // owns and no longer uses.
-    unsafe { libc::munmap(p.cast(), bytes) };
-}
-
-#[cfg(not(target_os = "linux"))]
-fn map_huge(_bytes: usize, _advise: usize) -> *mut u8 {
-    unreachable!("HUGE_PAGES_AVAILABLE is false")
-}
-
-#[cfg(not(target_os = "linux"))]
-fn unmap_huge(_p: *mut u8, _bytes: usize) {
-    unreachable!("HUGE_PAGES_AVAILABLE is false")
 }
 
 #[cfg(test)]

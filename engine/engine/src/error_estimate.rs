@@ -51,7 +51,7 @@ pub struct PixelAccumulator {
 }
 
 // SAFETY: numbers only (`Rgb`s and a `u32`); zero bytes are the `Default` value.
-unsafe impl crate::pages::ZeroBits for PixelAccumulator {}
+unsafe impl crate::ZeroBits for PixelAccumulator {}
 
 /// Running sums of one pixel's finite samples of replicate 1 (replicate 0 is the rest), kept
 /// only for paired samples ([`SampleSet::paired`]): apart from [`PixelAccumulator`], so
@@ -65,7 +65,7 @@ pub struct ReplicateSums {
 }
 
 // SAFETY: numbers only (an `Rgb` and a `u32`); zero bytes are the `Default` value.
-unsafe impl crate::pages::ZeroBits for ReplicateSums {}
+unsafe impl crate::ZeroBits for ReplicateSums {}
 
 impl ReplicateSums {
     /// Adds another accumulator's samples.
@@ -151,9 +151,9 @@ pub struct PixelStats {
     /// calibrated by them.
     pub paired: bool,
     /// One accumulator per pixel.
-    pub pixels: Vec<PixelAccumulator>,
+    pub pixels: crate::PixelBuf<PixelAccumulator>,
     /// One replicate-1 accumulator per pixel when `paired`; empty otherwise.
-    pub replicates: Vec<ReplicateSums>,
+    pub replicates: crate::PixelBuf<ReplicateSums>,
 }
 
 impl PixelStats {
@@ -224,7 +224,10 @@ impl PixelStats {
     pub fn estimate(&self) -> Option<ErrorEstimate> {
         let scales = self.scales();
         let (scale, scale_rel) = scales.unwrap_or((1.0, 1.0));
-        let mut se = Vec::with_capacity(self.pixels.len());
+        // Untouched zeros like the sums (`PixelBuf`): a vector this size faulted in 4 KiB at a
+        // time.
+        let mut se = crate::PixelBuf::<f64>::zeroed(self.pixels.len());
+        let mut k = 0;
         let (mut sq, mut rel, mut min_n, mut max_n) = (0.0, 0.0, u32::MAX, 0u32);
         for p in &self.pixels {
             min_n = min_n.min(p.n);
@@ -235,8 +238,10 @@ impl PixelStats {
             let m = p.mean();
             sq += v.element_sum() / 3.0;
             rel += (v / (m * m + RELATIVE_EPSILON)).element_sum() / 3.0;
-            se.push((scale * v.element_sum() / 3.0).sqrt());
+            se[k] = (scale * v.element_sum() / 3.0).sqrt();
+            k += 1;
         }
+        let se = &mut se[..k];
         if se.is_empty() {
             return None;
         }
@@ -443,13 +448,13 @@ mod tests {
             width: 2,
             height: 1,
             paired: false,
-            pixels: vec![a, b],
-            replicates: Vec::new(),
+            pixels: vec![a, b].into(),
+            replicates: Vec::new().into(),
         };
         let plain = stats.estimate().unwrap();
         assert_eq!(plain.scale, None);
         stats.paired = true;
-        stats.replicates = vec![ra, rb];
+        stats.replicates = vec![ra, rb].into();
         let e = stats.estimate().unwrap();
         // sum v = 1 + 0, sum s^2/n = 2/3 + 4/3 per channel: scale 1/2, rms sqrt(mean v).
         let s = e.scale.unwrap();

@@ -10,20 +10,20 @@ pub struct Film {
     /// Height in pixels.
     pub height: u32,
     /// `width * height` colours.
-    pub pixels: Vec<Rgb>,
+    pub pixels: crate::PixelBuf<Rgb>,
 }
 
 impl Film {
-    /// A black film. Its memory comes zeroed from the allocator, untouched: a large film's
-    /// fresh pages then fault in where the tile loop first writes them, on every thread,
-    /// instead of all here on one (`vec![Rgb::ZERO; n]` writes every byte: 5 ms of serial
-    /// page faults for 640x480 on the bench machine).
+    /// A black film, in zeroed memory that nothing has written ([`crate::PixelBuf::zeroed`]):
+    /// its pages fault in where the tile loop first writes them, on every thread, instead
+    /// of all here on one (`vec![Rgb::ZERO; n]` writes every byte: 5 ms of serial page
+    /// faults for 640x480 on the bench machine).
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
         Self {
             width,
             height,
-            pixels: crate::pages::zeroed_vec(width as usize * height as usize),
+            pixels: crate::PixelBuf::zeroed(width as usize * height as usize),
         }
     }
 

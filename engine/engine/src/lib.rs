@@ -34,6 +34,7 @@ pub use error_estimate::{ErrorEstimate, PixelStats, ProgressiveOptions};
 pub use film::Film;
 pub use frame::{CaptureBuffers, FrameCapture, FrameContext, Kept, Modes, Tile};
 pub use geometry::{SceneGeometry, SceneHit, TableCull, TopLevelSummary};
+pub use pages::{PixelBuf, ZeroBits};
 pub use phase::Phase;
 pub use plan::{Plan, PlanEntry};
 pub use plugin::Plugin;

@@ -15,7 +15,7 @@ pub struct Quantized {
     /// Levels D per channel (PPM maxval is D - 1).
     pub levels: u32,
     /// RGB triples in raster order.
-    pub data: Vec<u16>,
+    pub data: crate::PixelBuf<u16>,
 }
 
 /// Legacy quantisation: `v * D`, clamped to `[0, D-1]`, floored; the error after clamping is
@@ -24,7 +24,9 @@ pub struct Quantized {
 #[must_use]
 pub fn quantize_dither(film: &Film, levels: u32) -> Quantized {
     let (w, h) = (film.width as usize, film.height as usize);
-    let mut data = vec![0u16; w * h * 3];
+    // Zeroed and untouched: its pages fault in as the rows are written, a huge page at a
+    // time ([`crate::PixelBuf`]), not 4 KiB at a time (450 faults of 640x480).
+    let mut data = crate::PixelBuf::zeroed(w * h * 3);
     dither(film, f64::from(levels), &mut data);
     Quantized {
         width: film.width,
@@ -403,8 +405,8 @@ mod tests {
             }
             for levels in [2, 7, 256, 4096] {
                 assert_eq!(
-                    quantize_dither(&film, levels).data,
-                    quantize_dither_one_row(&film, levels),
+                    &quantize_dither(&film, levels).data[..],
+                    &quantize_dither_one_row(&film, levels)[..],
                     "{w}x{h}, {levels} levels"
                 );
             }
@@ -441,7 +443,7 @@ mod tests {
             width: 2,
             height: 1,
             levels: 256,
-            data: vec![1, 2, 3, 4, 5, 6],
+            data: vec![1, 2, 3, 4, 5, 6].into(),
         };
         let b = encode_ppm(&q);
         assert!(b.starts_with(b"P6\n2 1\n255\n"));
@@ -497,7 +499,7 @@ mod tests {
                 width: w,
                 height: h,
                 levels,
-                data,
+                data: data.into(),
             };
             let mut want = format!("P6\n{w} {h}\n{}\n", levels - 1).into_bytes();
             for &v in &q.data {

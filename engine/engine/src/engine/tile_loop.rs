@@ -44,17 +44,11 @@ impl Engine {
         // The per-pixel sums, whole-image like the film (and like it allocated untouched):
         // each band fills its own rows in place.
         let pixels = w as usize * h as usize;
-        let mut pixel_sums: Vec<PixelAccumulator> = if estimate {
-            crate::pages::zeroed_vec(pixels)
-        } else {
-            Vec::new()
-        };
+        let mut pixel_sums =
+            crate::PixelBuf::<PixelAccumulator>::zeroed(if estimate { pixels } else { 0 });
         let paired = estimate && set.paired();
-        let mut replicates: Vec<ReplicateSums> = if paired {
-            crate::pages::zeroed_vec(pixels)
-        } else {
-            Vec::new()
-        };
+        let mut replicates =
+            crate::PixelBuf::<ReplicateSums>::zeroed(if paired { pixels } else { 0 });
         let band = |band: usize,
                     out: &mut [raystage_core::Rgb],
                     band_stats: &mut [PixelAccumulator],

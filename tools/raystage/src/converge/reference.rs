@@ -137,6 +137,6 @@ pub fn read_pfm(path: &Path) -> Result<Film> {
     Ok(Film {
         width: w,
         height: h,
-        pixels,
+        pixels: pixels.into(),
     })
 }
