@@ -190,8 +190,13 @@ impl Shader<'_> {
         }
         scratch.rays.set_from_bundle(bundle);
         // Lanes with a ray at the current level, and the level each lane's sample ends on.
-        let mut alive = [false; LANES];
-        alive[..n].fill(true);
+        let mut alive = [true; LANES];
+        if n < LANES {
+            // A partial bundle (a tile's last, when spp is no multiple of 16): a full one
+            // takes one constant store (the fill was a `memset` call, whose byte stores the
+            // lane loops then reloaded as vectors).
+            alive[n..].fill(false);
+        }
         let mut last = [0usize; LANES];
         // The deepest level at which each lane hit something.
         let mut deepest = [0u32; LANES];
