@@ -194,11 +194,18 @@ pub fn encode_ppm(q: &Quantized) -> Vec<u8> {
 /// whole image is made: for a file, its pages would be one more megabyte to fault in).
 pub fn write_ppm(q: &Quantized, w: &mut impl Write) -> std::io::Result<()> {
     let maxval = q.levels - 1;
-    write!(w, "P6\n{} {}\n{}\n", q.width, q.height, maxval)?;
     const CHUNK: usize = 1 << 15;
-    let mut buf = Vec::with_capacity(2 * CHUNK);
-    for chunk in q.data.chunks(CHUNK) {
-        buf.clear();
+    let mut buf = Vec::with_capacity(2 * CHUNK + 32);
+    // The header goes out with the first chunk: formatted straight into a file, it was a
+    // write call per piece (seven).
+    write!(buf, "P6\n{} {}\n{}\n", q.width, q.height, maxval)?;
+    if q.data.is_empty() {
+        return w.write_all(&buf);
+    }
+    for (i, chunk) in q.data.chunks(CHUNK).enumerate() {
+        if i > 0 {
+            buf.clear();
+        }
         if maxval < 256 {
             buf.extend(chunk.iter().map(|&v| v as u8));
         } else {
@@ -448,6 +455,28 @@ mod tests {
         let b = encode_ppm(&q);
         assert!(b.starts_with(b"P6\n2 1\n255\n"));
         assert_eq!(&b[b.len() - 6..], &[1, 2, 3, 4, 5, 6]);
+        // The header leaves with the first samples, in one write.
+        struct Calls(Vec<usize>);
+        impl Write for Calls {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                self.0.push(b.len());
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let mut calls = Calls(Vec::new());
+        write_ppm(&q, &mut calls).unwrap();
+        assert_eq!(calls.0, [b.len()]);
+        // An image without pixels is its header alone.
+        let empty = Quantized {
+            width: 0,
+            height: 0,
+            levels: 256,
+            data: Vec::new().into(),
+        };
+        assert_eq!(encode_ppm(&empty), b"P6\n0 0\n255\n");
     }
 
     /// Files in `dir` other than the expected ones (a temporary left behind).
