@@ -2,26 +2,27 @@
 //! [`PixelBuf`], zeroed memory that nothing writes before the render does, in whole huge
 //! pages on Linux.
 //!
-//! Why: fresh memory is paid for page by page where it is first written. A 4 KiB page fault
-//! costs about 2 us on the bench machine (a virtual machine), and a 640x480 film of 24-byte
-//! colours is 1,800 of them; a 2 MiB huge page costs about 0.15 ms there, 512 times the
-//! memory for four times the price. So a large buffer is its own mapping, 2 MiB aligned and
-//! rounded up to whole huge pages, advised `MADV_HUGEPAGE` before anything touches it: the
-//! 640x480 film is then 4 faults instead of some 350 (3 huge pages and the 4 KiB rest of
-//! an unaligned allocation), the quantised image 1 instead of 450. Fresh mappings are zero,
-//! so a buffer of zeros is not written (`vec![Rgb::ZERO; n]` was 5 ms of serial faults),
-//! and its pages fault in on the threads that first write them. The advice never changes the
-//! contents, and a refusal (huge pages off) only brings the 4 KiB faults back. (Making a
-//! buffer's pages in one call, `MADV_POPULATE_WRITE`, measured no cheaper than faulting
-//! them: the cost is in allocating and zeroing each page, not in the trip.)
+//! Why: fresh memory is paid for page by page where it is first written. On the bench
+//! machine (a virtual machine) a 4 KiB page fault costs 1.5-2.3 us, and a 2 MiB huge page
+//! about 0.17 ms when the memory was recently in use: 512 times the memory for the price of
+//! some 80 small faults. So a large buffer is its own mapping, 2 MiB aligned and rounded up
+//! to whole huge pages, advised `MADV_HUGEPAGE` before anything touches it. The 640x480
+//! film (24-byte colours) is then 4 faults instead of 3 huge pages and some 350 small ones
+//! (the unaligned ends of an ordinary allocation), and the quantised image 1 instead of 450.
+//! Fresh mappings are zero, so a buffer of zeros is not written (`vec![Rgb::ZERO; n]` was
+//! 5 ms of serial faults), and its pages fault in on the threads that first write them. The
+//! advice never changes the contents; a refusal (huge pages off) only brings the small
+//! faults back. (Making a buffer's pages in one call, `MADV_POPULATE_WRITE`, measured no
+//! cheaper than faulting them: the cost is in allocating and zeroing each page, not in the
+//! trip.)
 
 use std::ptr::NonNull;
 
 use raystage_bvh::huge_pages::{HUGE_PAGE, HUGE_PAGES_AVAILABLE, map_huge, unmap_huge};
 
 /// Buffers of at least this many bytes get a mapping of their own ([`PixelBuf::zeroed`]): a
-/// huge page costs about as much as 75 small faults, so from 512 KiB on it is no dearer,
-/// and at twice that it wastes at most half its memory.
+/// huge page costs about as much as 80 small faults (320 KiB of them), so from 1 MiB on it
+/// is cheaper, and it wastes at most half of what it maps.
 const MAPPED_FROM: usize = 1 << 20;
 
 /// Types for which all-zero bytes are a valid value (the value `Default` gives).
