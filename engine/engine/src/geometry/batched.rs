@@ -52,6 +52,13 @@ impl TableCull {
     pub fn skips(self, i: usize) -> bool {
         i < 64 && self.0 >> i & 1 != 0
     }
+
+    /// Whether all of the first `n` tables are culled.
+    #[inline]
+    #[must_use]
+    pub fn skips_all(self, n: usize) -> bool {
+        n <= 64 && self.0 | u64::MAX.checked_shl(n as u32).unwrap_or(0) == u64::MAX
+    }
 }
 
 impl SceneGeometry {
@@ -110,6 +117,11 @@ impl SceneGeometry {
         out: &mut BundleHits,
         scratch: &mut LaneHits,
     ) {
+        if self.top.is_none() && cull.skips_all(self.sets.len()) {
+            // No table to ask (a tile of sky): no lane hits, invalid rays included.
+            out.found = [false; LANES];
+            return;
+        }
         let mut active = [false; LANES];
         for (l, a) in active.iter_mut().enumerate() {
             *a = l < bundle.len();
@@ -221,6 +233,10 @@ impl SceneGeometry {
         active: &LaneMask,
         cull: TableCull,
     ) -> LaneMask {
+        if self.top.is_none() && cull.skips_all(self.sets.len()) {
+            // No table to ask: nothing is occluded, as `occluded_lanes` would find.
+            return [false; LANES];
+        }
         self.occluded_lanes(
             packet.len(),
             |l| packet.ray(l),
@@ -325,4 +341,22 @@ fn skipped_packet_lanes_of(p: &RayPacket, active: &LaneMask) -> LaneMask {
         *skip = !(ok & active[l]);
     }
     skip
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TableCull;
+
+    #[test]
+    fn skips_all_needs_every_one_of_the_first_n_tables() {
+        let cull = |bits: u64| TableCull(bits);
+        assert!(TableCull::NONE.skips_all(0), "no tables: nothing to ask");
+        assert!(!TableCull::NONE.skips_all(1));
+        assert!(cull(0b11).skips_all(2));
+        assert!(!cull(0b10).skips_all(2));
+        assert!(cull(0b111).skips_all(2), "culls past n do not matter");
+        assert!(cull(u64::MAX).skips_all(64));
+        assert!(!cull(u64::MAX >> 1).skips_all(64));
+        assert!(!cull(u64::MAX).skips_all(65), "table 64 is never culled");
+    }
 }
