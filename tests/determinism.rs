@@ -54,3 +54,34 @@ fn a_different_seed_gives_a_different_image() {
     );
     assert_ne!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
 }
+
+#[test]
+fn the_streamed_quantisation_equals_the_film_quantised_whole() {
+    // The quantize stage runs streamed (bands dithered in order while the tiles render);
+    // whatever the threads' interleaving, its image is the whole film's.
+    let path = scene("test/random-soft.ron");
+    let mut images = Vec::new();
+    for threads in [1, 2, 3, 5] {
+        let mut e = engine_with(&path);
+        e.settings_mut().output = None;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let report = pool.install(|| e.run()).expect("render");
+        assert!(
+            report.stage_times.iter().any(|t| t.stage == "quantize"),
+            "quantize reports its time"
+        );
+        let film = e.resources().get::<raystage_engine::Film>().expect("film");
+        let q = e
+            .resources()
+            .get::<raystage_engine::output::Quantized>()
+            .expect("quantized");
+        let whole = raystage_engine::output::quantize_dither(film, q.levels);
+        assert!(film.height > 8, "more than one band");
+        assert_eq!(q.data, whole.data, "{threads} threads");
+        images.push(q.data.clone());
+    }
+    assert!(images.windows(2).all(|p| p[0] == p[1]));
+}

@@ -434,6 +434,7 @@ impl Engine {
             }
         }
 
+        let mut streamed_done: Option<(usize, Duration)> = None;
         let tile_stages: Vec<(usize, TileFn)> = (first_tile..first_output)
             .filter(|&i| runs(i))
             .filter_map(|i| match stages[i].run {
@@ -454,8 +455,17 @@ impl Engine {
             } else {
                 None
             };
-            let (film, tile_times, c, stats, passes) =
-                self.run_passes(&tile_stages, film_from, progressive, start);
+            // The first stage after the tiles, streamed while they render where it can be.
+            let mut streamed: Option<(usize, Box<dyn crate::RowSink>)> = (first_output
+                ..stages.len())
+                .find(|&i| runs(i))
+                .filter(|_| progressive.is_none() && film_from.is_some())
+                .and_then(|i| Some((i, stages[i].stream?(&self.settings))));
+            let sink = streamed
+                .as_mut()
+                .map(|(_, s)| &mut **s as &mut dyn crate::RowSink);
+            let (film, tile_times, c, stats, passes, streamed_time) =
+                self.run_passes(&tile_stages, film_from, progressive, start, sink);
             for (k, (i, _)) in tile_stages.iter().enumerate() {
                 times.push(StageTime {
                     stage: stages[*i].name,
@@ -464,6 +474,15 @@ impl Engine {
                 });
             }
             counters = c;
+            if let Some((i, sink)) = streamed.take() {
+                let t = Instant::now();
+                sink.finish(&mut self.resources)
+                    .map_err(|cause| EngineError::Stage {
+                        stage: stages[i].name,
+                        cause,
+                    })?;
+                streamed_done = Some((i, streamed_time + t.elapsed()));
+            }
             if let Some(film) = film {
                 self.resources.insert(film);
             }
@@ -475,8 +494,14 @@ impl Engine {
         }
 
         for i in first_output..stages.len() {
-            if runs(i) {
-                times.push(self.run_world_stage(&stages[i])?);
+            match streamed_done {
+                Some((s, seconds)) if s == i => times.push(StageTime {
+                    stage: stages[i].name,
+                    phase: stages[i].phase.name(),
+                    seconds: seconds.as_secs_f64(),
+                }),
+                _ if runs(i) => times.push(self.run_world_stage(&stages[i])?),
+                _ => {}
             }
         }
         self.resources.insert(counters);
@@ -506,13 +531,17 @@ impl Engine {
         film_from: Option<FilmSource>,
         progressive: Option<&crate::error_estimate::ProgressiveOptions>,
         start: Instant,
+        mut sink: Option<&mut dyn crate::RowSink>,
     ) -> (
         Option<Film>,
         Vec<Duration>,
         Counters,
         Option<crate::error_estimate::PixelStats>,
         Option<crate::error_estimate::ProgressiveSummary>,
+        Duration,
     ) {
+        debug_assert!(sink.is_none() || progressive.is_none(), "one pass streams");
+        let mut streamed = Duration::ZERO;
         use crate::error_estimate::{PassRecord, PixelStats, ProgressiveSummary, StopReason};
         let spp = self.settings.samples_per_pixel();
         let kind = self.settings.sampler;
@@ -538,8 +567,9 @@ impl Engine {
             });
             let pass_start = Instant::now();
             let estimate = progressive.is_some() || !self.modes.no_error_estimate;
-            let (film, t, c, capture, pass_stats) =
-                self.run_tiles(tile_stages, film_from, estimate);
+            let (film, t, c, capture, pass_stats, in_sink) =
+                self.run_tiles(tile_stages, film_from, estimate, sink.take());
+            streamed += in_sink;
             pass += 1;
             for (a, b) in times.iter_mut().zip(t) {
                 *a += b;
@@ -591,7 +621,7 @@ impl Engine {
             passes: records,
             stop,
         });
-        (film, times, counters, stats, summary)
+        (film, times, counters, stats, summary, streamed)
     }
 
     fn run_world_stage(&mut self, stage: &Stage) -> Result<StageTime, EngineError> {

@@ -41,6 +41,6 @@ pub use plugin::Plugin;
 pub use raystage_core::RenderSettings;
 pub use registry::ComponentRegistry;
 pub use resources::Resources;
-pub use stage::{BOUNDED_SHAPE, Need, Stage, StageContext, TEXTURE_LOOKUP};
+pub use stage::{BOUNDED_SHAPE, Need, RowSink, Stage, StageContext, StreamFn, TEXTURE_LOOKUP};
 pub use stats::Counters;
 pub use tables::{Material, SceneTables};

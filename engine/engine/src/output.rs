@@ -4,6 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::Film;
+use raystage_core::Rgb;
 
 /// A quantised image: `levels` levels per channel, values in `0..levels`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -23,23 +24,90 @@ pub struct Quantized {
 /// down-right). Non-finite values count as 0.
 #[must_use]
 pub fn quantize_dither(film: &Film, levels: u32) -> Quantized {
-    let (w, h) = (film.width as usize, film.height as usize);
-    // Zeroed and untouched: its pages fault in as the rows are written, a huge page at a
-    // time ([`crate::PixelBuf`]), not 4 KiB at a time (450 faults of 640x480).
-    let mut data = crate::PixelBuf::zeroed(w * h * 3);
-    dither(film, f64::from(levels), &mut data);
-    Quantized {
-        width: film.width,
-        height: film.height,
-        levels,
-        data,
+    let mut q = RowDither::new(film.width, film.height, levels);
+    q.push(&film.pixels);
+    q.finish()
+}
+
+/// [`quantize_dither`] fed the film's rows in order, any number at a time: the tile loop
+/// hands it each band as soon as the bands above it are done, so the dithering runs while
+/// the rest renders ([`crate::RowSink`]). Any grouping of the rows gives the whole film's
+/// result, bit for bit (every pixel's error still receives its shares in raster order).
+pub struct RowDither {
+    width: usize,
+    height: usize,
+    levels: u32,
+    /// Rows pushed so far.
+    y: usize,
+    /// `rows[j]`: what row `y + j` has received from the row above it.
+    rows: Vec<Vec<Slot>>,
+    data: crate::PixelBuf<u16>,
+}
+
+impl RowDither {
+    /// A quantisation of a `width` x `height` film to `levels` levels, no row pushed yet.
+    #[must_use]
+    pub fn new(width: u32, height: u32, levels: u32) -> Self {
+        let (w, h) = (width as usize, height as usize);
+        Self {
+            width: w,
+            height: h,
+            levels,
+            y: 0,
+            rows: (0..=ROWS_AT_ONCE).map(|_| vec![[0.0; 4]; w + 2]).collect(),
+            // Zeroed and untouched: its pages fault in as the rows are written, a huge page
+            // at a time ([`crate::PixelBuf`]), not 4 KiB at a time (450 faults of 640x480).
+            data: crate::PixelBuf::zeroed(w * h * 3),
+        }
+    }
+
+    /// Dithers the next whole rows of the film (`pixels`: row [`RowDither::rows_done`]
+    /// first).
+    ///
+    /// # Panics
+    /// If `pixels` is not whole rows or runs past the film's last row.
+    pub fn push(&mut self, pixels: &[Rgb]) {
+        if pixels.is_empty() {
+            return;
+        }
+        let n = pixels.len() / self.width.max(1);
+        assert!(
+            n * self.width == pixels.len() && self.y + n <= self.height,
+            "{} pixels are not whole rows of the {}x{} film below row {}",
+            pixels.len(),
+            self.width,
+            self.height,
+            self.y
+        );
+        dither(self, pixels);
+    }
+
+    /// Rows pushed so far.
+    #[must_use]
+    pub fn rows_done(&self) -> usize {
+        self.y
+    }
+
+    /// The quantised image.
+    ///
+    /// # Panics
+    /// In debug builds, if rows are missing.
+    #[must_use]
+    pub fn finish(self) -> Quantized {
+        debug_assert_eq!(self.y, self.height, "rows missing");
+        Quantized {
+            width: self.width as u32,
+            height: self.height as u32,
+            levels: self.levels,
+            data: self.data,
+        }
     }
 }
 
 raystage_core::simd_dispatch!(
     /// [`dither_rows`] compiled for the widest SIMD the CPU has (a pixel's three channels
     /// are one vector).
-    fn dither(film: &Film, d: f64, data: &mut [u16]) => dither_rows
+    fn dither(q: &mut RowDither, pixels: &[Rgb]) => dither_rows
 );
 
 /// A pixel's pending error, three channels and a zero, so one vector holds it.
@@ -49,25 +117,31 @@ type Slot = [f64; 4];
 /// on the chains).
 const ROWS_AT_ONCE: usize = 2;
 
-/// Floyd-Steinberg over the film into `data`, [`ROWS_AT_ONCE`] rows at once, each two pixels
-/// behind the one above: pixel `(x, y + 1)` needs the errors of `(x - 1..=x + 1, y)`, and
-/// every slot still receives its additions in raster order, so the result is the one-row
-/// loop's, bit for bit. The rows' error chains overlap in the CPU (the one-row loop waits
-/// on one at a time).
+/// Floyd-Steinberg over whole rows `pixels` (the film's from row `q.y` on),
+/// [`ROWS_AT_ONCE`] rows at once, each two pixels behind the one above: pixel `(x, y + 1)`
+/// needs the errors of `(x - 1..=x + 1, y)`, and every slot still receives its additions in
+/// raster order, so the result is the one-row loop's, bit for bit. The rows' error chains
+/// overlap in the CPU (the one-row loop waits on one at a time).
 #[inline(always)]
-fn dither_rows(film: &Film, d: f64, data: &mut [u16]) {
+fn dither_rows(q: &mut RowDither, pixels: &[Rgb]) {
     const K: usize = ROWS_AT_ONCE;
-    let (w, h) = (film.width as usize, film.height as usize);
-    let q = Dither { film, d, w };
-    // `rows[j]`: what row `y + j` has received from the row above it.
-    let mut rows: Vec<Vec<Slot>> = (0..=K).map(|_| vec![[0.0; 4]; w + 2]).collect();
-    let mut y = 0;
-    while y < h {
-        let k = if h - y >= K { K } else { 1 };
+    let w = q.width;
+    let n = pixels.len() / w;
+    let y0 = q.y;
+    let d = Dither {
+        pixels,
+        y0,
+        d: f64::from(q.levels),
+        w,
+    };
+    let (rows, data) = (&mut q.rows, &mut q.data[..]);
+    let mut y = y0;
+    while y < y0 + n {
+        let k = if y0 + n - y >= K { K } else { 1 };
         if k == K {
-            q.block::<K>(data, y, &mut rows);
+            d.block::<K>(data, y, rows);
         } else {
-            q.block::<1>(data, y, &mut rows);
+            d.block::<1>(data, y, rows);
         }
         rows.swap(0, k);
         for r in &mut rows[1..=k] {
@@ -75,11 +149,13 @@ fn dither_rows(film: &Film, d: f64, data: &mut [u16]) {
         }
         y += k;
     }
+    q.y = y;
 }
 
-/// One quantisation's constants.
+/// One push's constants: its rows `pixels` start at film row `y0`.
 struct Dither<'a> {
-    film: &'a Film,
+    pixels: &'a [Rgb],
+    y0: usize,
     d: f64,
     w: usize,
 }
@@ -125,7 +201,7 @@ impl Dither<'_> {
     ) {
         let (d, w) = (self.d, self.w);
         let max = d - 1.0;
-        let c = self.film.pixels[y * w + x];
+        let c = self.pixels[(y - self.y0) * w + x];
         let c = [c.x, c.y, c.z, 0.0];
         let e = above[x + 1];
         let mut err = [0.0; 4];
@@ -352,7 +428,6 @@ fn replace(tmp: &Path, path: &Path) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use raystage_core::Rgb;
 
     /// The one-row Floyd-Steinberg loop: the reference of the several-row one.
     fn quantize_dither_one_row(film: &Film, levels: u32) -> Vec<u16> {
@@ -411,13 +486,33 @@ mod tests {
                 };
             }
             for levels in [2, 7, 256, 4096] {
+                let want = quantize_dither_one_row(&film, levels);
                 assert_eq!(
                     &quantize_dither(&film, levels).data[..],
-                    &quantize_dither_one_row(&film, levels)[..],
+                    &want[..],
                     "{w}x{h}, {levels} levels"
                 );
+                // Pushed in uneven groups of rows (one, three, none, two, the rest), as the
+                // tile loop's bands arrive: the same result.
+                let mut q = RowDither::new(w, h, levels);
+                let mut y = 0;
+                for n in [1usize, 3, 0, 2, usize::MAX] {
+                    let n = n.min(h as usize - y);
+                    let at = y * w as usize;
+                    q.push(&film.pixels[at..at + n * w as usize]);
+                    y += n;
+                    assert_eq!(q.rows_done(), y);
+                }
+                assert_eq!(&q.finish().data[..], &want[..], "{w}x{h} in groups");
             }
         }
+    }
+
+    #[test]
+    #[should_panic(expected = "not whole rows")]
+    fn pushing_part_of_a_row_is_refused() {
+        let mut q = RowDither::new(3, 2, 256);
+        q.push(&[Rgb::ZERO; 4]);
     }
 
     pub(super) fn lcg(s: u64) -> u64 {

@@ -21,6 +21,21 @@ pub struct StageContext<'a> {
 
 /// A world stage: runs once per frame.
 pub type WorldFn = fn(&mut StageContext<'_>) -> Result<(), StageError>;
+
+/// The streamed form of an output stage that reads the film ([`Stage::streams`]): it takes
+/// the film's rows top to bottom while the tiles still render, and then writes what the
+/// stage's own run would have written. The engine uses it in place of the run when the
+/// stage is the first to run after the tiles and the frame is one pass (not progressive);
+/// it must give the run's result exactly, for any grouping of the rows.
+pub trait RowSink: Send {
+    /// The film's next whole rows (the first call starts at row 0).
+    fn rows(&mut self, pixels: &[raystage_core::Rgb]);
+    /// Writes the result into `resources`, once every row went to [`RowSink::rows`].
+    fn finish(self: Box<Self>, resources: &mut Resources) -> Result<(), StageError>;
+}
+
+/// Makes a stage's [`RowSink`] for a frame with these settings.
+pub type StreamFn = fn(&RenderSettings) -> Box<dyn RowSink>;
 /// A tile stage: runs once per image tile, on many tiles in parallel.
 pub type TileFn = fn(&FrameContext<'_>, &mut Tile);
 
@@ -136,6 +151,8 @@ pub struct Stage {
     pub details: Option<fn(&PlanInput<'_>) -> Vec<String>>,
     /// Writes what the stage produced for a person to look at (`raystage stage --dump`).
     pub dump: Option<crate::dump::DumpFn>,
+    /// The stage's streamed form ([`RowSink`]), for output stages that read the film.
+    pub stream: Option<StreamFn>,
 }
 
 impl Stage {
@@ -170,6 +187,7 @@ impl Stage {
             run,
             details: None,
             dump: None,
+            stream: None,
         }
     }
 
@@ -198,6 +216,15 @@ impl Stage {
     #[must_use]
     pub fn dump(mut self, f: crate::dump::DumpFn) -> Self {
         self.dump = Some(f);
+        self
+    }
+
+    /// Sets the stage's streamed form: its [`RowSink`] takes the film's rows while the tiles
+    /// render (an output stage that reads the film: `quantize`).
+    #[must_use]
+    pub fn streams(mut self, f: StreamFn) -> Self {
+        debug_assert!(self.phase == Phase::Output, "only output stages stream");
+        self.stream = Some(f);
         self
     }
 

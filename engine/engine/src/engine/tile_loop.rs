@@ -1,15 +1,18 @@
 //! The tile loop: tile stages run per 16x8 tile on tile-local buffers, bands of tiles in
 //! parallel (rayon), results gathered in band order so images never depend on scheduling.
+//! The threads take the bands top to bottom, so they finish nearly in order; a streamed
+//! output stage ([`RowSink`]) gets each band's rows as soon as the bands above are done.
 
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-
-use rayon::prelude::*;
 
 use super::Engine;
 use crate::error_estimate::{PixelAccumulator, ReplicateSums};
 use crate::frame::{CaptureBuffers, FrameCapture, TILE_HEIGHT, TILE_WIDTH};
 use crate::stage::TileFn;
-use crate::{Counters, Film, FrameContext, Tile};
+use crate::{Counters, Film, FrameContext, RowSink, Tile};
+use raystage_core::Rgb;
 
 impl Engine {
     pub(super) fn run_tiles(
@@ -17,12 +20,14 @@ impl Engine {
         tile_stages: &[(usize, TileFn)],
         film_from: Option<FilmSource>,
         estimate: bool,
+        sink: Option<&mut dyn RowSink>,
     ) -> (
         Option<Film>,
         Vec<Duration>,
         Counters,
         Option<FrameCapture>,
         Option<crate::error_estimate::PixelStats>,
+        Duration,
     ) {
         let (w, h) = (self.settings.width, self.settings.height);
         let spp = self.settings.samples_per_pixel();
@@ -36,6 +41,7 @@ impl Engine {
         let set = crate::stages::camera::sample_set(&frame);
         let mut film = Film::new(w, h);
         let bands = h.div_ceil(TILE_HEIGHT) as u64;
+        let band_count = bands as usize;
         let done = std::sync::atomic::AtomicU64::new(0);
         let progress = self.progress.clone();
         let band_len = (w * TILE_HEIGHT) as usize;
@@ -50,7 +56,7 @@ impl Engine {
         let mut replicates =
             crate::PixelBuf::<ReplicateSums>::zeroed(if paired { pixels } else { 0 });
         let band = |band: usize,
-                    out: &mut [raystage_core::Rgb],
+                    out: &mut [Rgb],
                     band_stats: &mut [PixelAccumulator],
                     band_replicates: &mut [ReplicateSums]|
          -> BandResult {
@@ -127,27 +133,57 @@ impl Engine {
             }
             (times, tile.counters, band_capture)
         };
+        // Each band's buffers, taken by the thread that renders it.
         let chunk = band_len.max(1);
-        let films = film.pixels.par_chunks_mut(chunk);
-        let results: Vec<BandResult> = if paired {
-            films
-                .zip(pixel_sums.par_chunks_mut(chunk))
-                .zip(replicates.par_chunks_mut(chunk))
-                .enumerate()
-                .map(|(i, ((out, sums), reps))| band(i, out, sums, reps))
-                .collect()
-        } else if estimate {
-            films
-                .zip(pixel_sums.par_chunks_mut(chunk))
-                .enumerate()
-                .map(|(i, (out, sums))| band(i, out, sums, &mut []))
-                .collect()
-        } else {
-            films
-                .enumerate()
-                .map(|(i, out)| band(i, out, &mut [], &mut []))
-                .collect()
+        let mut sums = pixel_sums.chunks_mut(chunk);
+        let mut reps = replicates.chunks_mut(chunk);
+        let parts: Vec<Mutex<Option<BandParts<'_>>>> = film
+            .pixels
+            .chunks_mut(chunk)
+            .map(|film| {
+                Mutex::new(Some(BandParts {
+                    film,
+                    sums: sums.next().unwrap_or_default(),
+                    replicates: reps.next().unwrap_or_default(),
+                }))
+            })
+            .collect();
+        debug_assert_eq!(parts.len(), band_count);
+        let results: Vec<Mutex<Option<BandResult>>> =
+            (0..band_count).map(|_| Mutex::new(None)).collect();
+        let next = AtomicUsize::new(0);
+        let front = sink.map(|sink| RowFront::new(sink, band_count));
+        let worker = || {
+            loop {
+                let b = next.fetch_add(1, Ordering::Relaxed);
+                if b >= band_count {
+                    break;
+                }
+                let p = take(&parts[b]);
+                let r = band(b, &mut *p.film, p.sums, p.replicates);
+                *results[b].lock().expect("no band panicked") = Some(r);
+                if let Some(front) = &front {
+                    front.done(b, p.film);
+                }
+            }
         };
+        // One worker per thread; each takes the next band top to bottom until none is left.
+        rayon::scope(|s| {
+            for _ in 1..rayon::current_num_threads() {
+                s.spawn(|_| worker());
+            }
+            worker();
+        });
+        let streamed = front.map_or(Duration::ZERO, RowFront::finish);
+        let results: Vec<BandResult> = results
+            .into_iter()
+            .map(|r| {
+                r.into_inner()
+                    .expect("no band panicked")
+                    .expect("every band ran")
+            })
+            .collect();
+        drop(parts);
         let shaded = tile_stages
             .iter()
             .any(|(i, _)| self.stages[*i].writes.contains(&"sample-radiance"));
@@ -181,7 +217,94 @@ impl Engine {
                 b.variance.extend(band.variance);
             }
         }
-        (film_from.map(|_| film), times, counters, capture, stats)
+        (
+            film_from.map(|_| film),
+            times,
+            counters,
+            capture,
+            stats,
+            streamed,
+        )
+    }
+}
+
+/// One band's part of the film and of the per-pixel sums (empty when not kept).
+struct BandParts<'a> {
+    film: &'a mut [Rgb],
+    sums: &'a mut [PixelAccumulator],
+    replicates: &'a mut [ReplicateSums],
+}
+
+/// A band's parts, taken once.
+fn take<'a>(slot: &Mutex<Option<BandParts<'a>>>) -> BandParts<'a> {
+    slot.lock()
+        .expect("no band panicked")
+        .take()
+        .expect("each band is taken once")
+}
+
+/// Where finished bands wait for the bands above them before their rows go to a
+/// [`RowSink`], top to bottom. The thread that finishes a band either feeds the sink
+/// itself (every ready band from the top, one at a time, outside the lock) or leaves the
+/// band to the thread already feeding it, which looks again before it stops.
+struct RowFront<'a, 's> {
+    state: Mutex<FrontState<'a>>,
+    sink: Mutex<(&'s mut dyn RowSink, Duration)>,
+}
+
+struct FrontState<'a> {
+    /// The first band not yet fed.
+    next: usize,
+    /// A thread is feeding the sink.
+    busy: bool,
+    /// Finished bands not yet fed.
+    ready: Vec<Option<&'a [Rgb]>>,
+}
+
+impl<'a, 's> RowFront<'a, 's> {
+    fn new(sink: &'s mut dyn RowSink, bands: usize) -> Self {
+        Self {
+            state: Mutex::new(FrontState {
+                next: 0,
+                busy: false,
+                ready: vec![None; bands],
+            }),
+            sink: Mutex::new((sink, Duration::ZERO)),
+        }
+    }
+
+    /// Band `b` is finished: its rows, and those of any bands below waiting for it, go to
+    /// the sink if the bands above have gone.
+    fn done(&self, b: usize, rows: &'a [Rgb]) {
+        let mut st = self.state.lock().expect("the sink did not panic");
+        st.ready[b] = Some(rows);
+        if st.busy {
+            return;
+        }
+        st.busy = true;
+        loop {
+            let next = st.next;
+            let Some(rows) = st.ready.get_mut(next).and_then(Option::take) else {
+                st.busy = false;
+                return;
+            };
+            st.next += 1;
+            drop(st);
+            {
+                let mut sink = self.sink.lock().expect("the sink did not panic");
+                let t = Instant::now();
+                sink.0.rows(rows);
+                sink.1 += t.elapsed();
+            }
+            st = self.state.lock().expect("the sink did not panic");
+        }
+    }
+
+    /// The time spent in the sink, once every band went to it.
+    fn finish(self) -> Duration {
+        let st = self.state.into_inner().expect("the sink did not panic");
+        debug_assert!(st.next == st.ready.len(), "bands not fed to the sink");
+        self.sink.into_inner().expect("the sink did not panic").1
     }
 }
 

@@ -1,7 +1,9 @@
 //! `quantize`: levels D with Floyd-Steinberg dithering.
 
-use crate::output::quantize_dither;
-use crate::{Film, Need, Phase, Stage, StageContext, StageError};
+use raystage_core::{RenderSettings, Rgb};
+
+use crate::output::{RowDither, quantize_dither};
+use crate::{Film, Need, Phase, Resources, RowSink, Stage, StageContext, StageError};
 
 /// The stage.
 #[must_use]
@@ -10,6 +12,7 @@ pub fn stage() -> Stage {
         .about("quantise to D levels with Floyd-Steinberg dithering")
         .needs(Need::AnyResource(&["pixel-colors", "sample-radiance"]))
         .writes(&["quantized"])
+        .streams(sink)
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
@@ -20,4 +23,25 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
     let q = quantize_dither(film, cx.settings.levels);
     cx.resources.insert(q);
     Ok(())
+}
+
+/// The streamed form: each band is dithered once the bands above it are, while the rest of
+/// the frame renders (what is left after the tiles is the last band's rows).
+fn sink(settings: &RenderSettings) -> Box<dyn RowSink> {
+    Box::new(RowDither::new(
+        settings.width,
+        settings.height,
+        settings.levels,
+    ))
+}
+
+impl RowSink for RowDither {
+    fn rows(&mut self, pixels: &[Rgb]) {
+        self.push(pixels);
+    }
+
+    fn finish(self: Box<Self>, resources: &mut Resources) -> Result<(), StageError> {
+        resources.insert(RowDither::finish(*self));
+        Ok(())
+    }
 }
