@@ -56,14 +56,11 @@ impl Engine {
         let mut replicates =
             crate::PixelBuf::<ReplicateSums>::zeroed(if paired { pixels } else { 0 });
         let band = |band: usize,
+                    tile: &mut Tile,
                     out: &mut [Rgb],
                     band_stats: &mut [PixelAccumulator],
                     band_replicates: &mut [ReplicateSums]|
          -> BandResult {
-            let mut tile = Tile::new(w, spp);
-            if modes.capture {
-                tile.capture = Some(Box::default());
-            }
             let mut band_capture = modes.capture.then(CaptureBuffers::default);
             let mut times = vec![Duration::ZERO; n];
             let y0 = band as u32 * TILE_HEIGHT;
@@ -75,7 +72,7 @@ impl Engine {
                 tile.reset(x0, y0, tw, th);
                 for (k, (_, f)) in tile_stages.iter().enumerate() {
                     let t = Instant::now();
-                    f(&frame, &mut tile);
+                    f(&frame, tile);
                     times[k] += t.elapsed();
                 }
                 let src = match film_from {
@@ -89,7 +86,7 @@ impl Engine {
                 };
                 if estimate {
                     crate::error_estimate::accumulate_tile(
-                        &tile,
+                        tile,
                         &set,
                         band_stats,
                         band_replicates,
@@ -131,7 +128,7 @@ impl Engine {
             if let Some(p) = &progress {
                 p(d, bands);
             }
-            (times, tile.counters, band_capture)
+            (times, std::mem::take(&mut tile.counters), band_capture)
         };
         // Each band's buffers, taken by the thread that renders it.
         let chunk = band_len.max(1);
@@ -154,13 +151,19 @@ impl Engine {
         let next = AtomicUsize::new(0);
         let front = sink.map(|sink| RowFront::new(sink, band_count));
         let worker = || {
+            // One tile for all the worker's bands: its buffers (grown by the first tiles)
+            // are reused, not freed and faulted in again band after band.
+            let mut tile = Tile::new(w, spp);
+            if modes.capture {
+                tile.capture = Some(Box::default());
+            }
             loop {
                 let b = next.fetch_add(1, Ordering::Relaxed);
                 if b >= band_count {
                     break;
                 }
                 let p = take(&parts[b]);
-                let r = band(b, &mut *p.film, p.sums, p.replicates);
+                let r = band(b, &mut tile, &mut *p.film, p.sums, p.replicates);
                 *results[b].lock().expect("no band panicked") = Some(r);
                 if let Some(front) = &front {
                     front.done(b, p.film);
