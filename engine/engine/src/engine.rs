@@ -540,9 +540,9 @@ impl Engine {
         Option<crate::error_estimate::ProgressiveSummary>,
         Duration,
     ) {
+        use crate::error_estimate::{PassRecord, PixelStats, ProgressiveSummary, StopReason};
         debug_assert!(sink.is_none() || progressive.is_none(), "one pass streams");
         let mut streamed = Duration::ZERO;
-        use crate::error_estimate::{PassRecord, PixelStats, ProgressiveSummary, StopReason};
         let spp = self.settings.samples_per_pixel();
         let kind = self.settings.sampler;
         let max_total = match kind {
