@@ -1,4 +1,5 @@
-//! The tile loop: tile stages run per 16x8 tile on tile-local buffers, bands of tiles in
+//! The tile loop: tile stages run per 16x8 tile on tile-local buffers (16x2 in the last
+//! rows), bands of tiles in
 //! parallel (rayon), results gathered in band order so images never depend on scheduling.
 //! The threads take the bands top to bottom, so they finish nearly in order; a streamed
 //! output stage ([`RowSink`]) gets each band's rows as soon as the bands above are done.
@@ -40,11 +41,11 @@ impl Engine {
         };
         let set = crate::stages::camera::sample_set(&frame);
         let mut film = Film::new(w, h);
-        let bands = h.div_ceil(TILE_HEIGHT) as u64;
-        let band_count = bands as usize;
+        let rows = band_rows(h);
+        let band_count = rows.len();
+        let bands = band_count as u64;
         let done = std::sync::atomic::AtomicU64::new(0);
         let progress = self.progress.clone();
-        let band_len = (w * TILE_HEIGHT) as usize;
         let n = tile_stages.len();
         type BandResult = (Vec<Duration>, Counters, Option<CaptureBuffers>);
         // The per-pixel sums, whole-image like the film (and like it allocated untouched):
@@ -63,8 +64,7 @@ impl Engine {
          -> BandResult {
             let mut band_capture = modes.capture.then(CaptureBuffers::default);
             let mut times = vec![Duration::ZERO; n];
-            let y0 = band as u32 * TILE_HEIGHT;
-            let th = TILE_HEIGHT.min(h - y0);
+            let (y0, th) = rows[band];
             let band_pixels = (w * th) as usize;
             let mut x0 = 0;
             while x0 < w {
@@ -131,21 +131,22 @@ impl Engine {
             (times, std::mem::take(&mut tile.counters), band_capture)
         };
         // Each band's buffers, taken by the thread that renders it.
-        let chunk = band_len.max(1);
-        let mut sums = pixel_sums.chunks_mut(chunk);
-        let mut reps = replicates.chunks_mut(chunk);
-        let parts: Vec<Mutex<Option<BandParts<'_>>>> = film
-            .pixels
-            .chunks_mut(chunk)
-            .map(|film| {
+        let (mut film_rest, mut sums_rest, mut reps_rest) = (
+            &mut film.pixels[..],
+            &mut pixel_sums[..],
+            &mut replicates[..],
+        );
+        let parts: Vec<Mutex<Option<BandParts<'_>>>> = rows
+            .iter()
+            .map(|&(_, th)| {
+                let len = (w * th) as usize;
                 Mutex::new(Some(BandParts {
-                    film,
-                    sums: sums.next().unwrap_or_default(),
-                    replicates: reps.next().unwrap_or_default(),
+                    film: split_off(&mut film_rest, len),
+                    sums: split_off(&mut sums_rest, len),
+                    replicates: split_off(&mut reps_rest, len),
                 }))
             })
             .collect();
-        debug_assert_eq!(parts.len(), band_count);
         let results: Vec<Mutex<Option<BandResult>>> =
             (0..band_count).map(|_| Mutex::new(None)).collect();
         let next = AtomicUsize::new(0);
@@ -229,6 +230,37 @@ impl Engine {
             streamed,
         )
     }
+}
+
+/// The last rows of the image go in bands of this many rows: the last work handed out is
+/// small, so a thread that runs out of bands waits for at most one of those (with bands of
+/// [`TILE_HEIGHT`] rows to the end, two threads waited 1.2-4.7 ms in a slow phase).
+const TAIL_BAND: u32 = 2;
+
+/// How many of the last rows go in [`TAIL_BAND`]-row bands.
+const TAIL_ROWS: u32 = 2 * TILE_HEIGHT;
+
+/// Each band's first row and height, top to bottom: [`TILE_HEIGHT`] rows, and the last
+/// [`TAIL_ROWS`] or more rows in [`TAIL_BAND`]-row bands (the last one may be shorter).
+fn band_rows(h: u32) -> Vec<(u32, u32)> {
+    let full = h.saturating_sub(TAIL_ROWS) / TILE_HEIGHT;
+    let mut rows: Vec<(u32, u32)> = (0..full).map(|b| (b * TILE_HEIGHT, TILE_HEIGHT)).collect();
+    let mut y = full * TILE_HEIGHT;
+    while y < h {
+        let th = TAIL_BAND.min(h - y);
+        rows.push((y, th));
+        y += th;
+    }
+    rows
+}
+
+/// The first `len` elements of `rest` (all of it when shorter: an empty buffer that is not
+/// kept), leaving the others in `rest`.
+fn split_off<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let n = len.min(rest.len());
+    let (head, tail) = std::mem::take(rest).split_at_mut(n);
+    *rest = tail;
+    head
 }
 
 /// One band's part of the film and of the per-pixel sums (empty when not kept).
@@ -335,4 +367,47 @@ fn scatter<T: Copy>(
 pub(super) enum FilmSource {
     Pixels,
     Samples,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_cover_every_row_once_with_a_tail_of_short_bands() {
+        for h in [1, 2, 7, 8, 15, 16, 17, 23, 24, 31, 61, 480, 481] {
+            let rows = band_rows(h);
+            let mut y = 0;
+            for &(y0, th) in &rows {
+                assert_eq!(y0, y, "height {h}: bands in order, no gap");
+                assert!((1..=TILE_HEIGHT).contains(&th));
+                y += th;
+            }
+            assert_eq!(y, h, "height {h}: every row");
+            // The last TAIL_ROWS rows (or all of a short image) are in short bands.
+            let short = rows
+                .iter()
+                .filter(|r| r.1 <= TAIL_BAND)
+                .map(|r| r.1)
+                .sum::<u32>();
+            assert!(
+                short >= TAIL_ROWS.min(h),
+                "height {h}: {short} rows in short bands"
+            );
+        }
+    }
+
+    #[test]
+    fn split_off_takes_the_head_and_keeps_the_rest() {
+        let mut data = [1, 2, 3, 4, 5];
+        let mut rest = &mut data[..];
+        assert_eq!(split_off(&mut rest, 2), &[1, 2]);
+        assert_eq!(split_off(&mut rest, 0), &[] as &[i32]);
+        assert_eq!(
+            split_off(&mut rest, 9),
+            &[3, 4, 5],
+            "a short rest gives what there is"
+        );
+        assert!(split_off(&mut rest, 1).is_empty());
+    }
 }
