@@ -1,8 +1,8 @@
 //! The tile loop: tile stages run per 16x8 tile on tile-local buffers (16x2 in the last
-//! rows), bands of tiles in
-//! parallel (rayon), results gathered in band order so images never depend on scheduling.
-//! The threads take the bands top to bottom, so they finish nearly in order; a streamed
-//! output stage ([`RowSink`]) gets each band's rows as soon as the bands above are done.
+//! rows), bands of tiles in parallel (rayon), results gathered in band order so images
+//! never depend on scheduling. The threads take the bands top to bottom, so they finish
+//! nearly in order; a streamed output stage ([`RowSink`]) gets each band's rows as soon as
+//! the bands above are done.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
