@@ -107,6 +107,13 @@ impl SceneGeometry {
         cull
     }
 
+    /// Whether a culled query asks no table at all: `cull` skips every table and there is
+    /// no top level (which a cull never covers).
+    #[inline]
+    fn asks_nothing(&self, cull: TableCull) -> bool {
+        self.top.is_none() && cull.skips_all(self.sets.len())
+    }
+
     /// [`SceneGeometry::closest_bundle`] for a bundle whose rays all lie in a cone that
     /// `cull` came from ([`SceneGeometry::cone_cull`]): the culled tables are not asked.
     pub fn closest_bundle_culled(
@@ -117,8 +124,8 @@ impl SceneGeometry {
         out: &mut BundleHits,
         scratch: &mut LaneHits,
     ) {
-        if self.top.is_none() && cull.skips_all(self.sets.len()) {
-            // No table to ask (a tile of sky): no lane hits, invalid rays included.
+        if self.asks_nothing(cull) {
+            // A tile of sky: no lane hits, invalid rays included.
             out.found = [false; LANES];
             return;
         }
@@ -233,8 +240,8 @@ impl SceneGeometry {
         active: &LaneMask,
         cull: TableCull,
     ) -> LaneMask {
-        if self.top.is_none() && cull.skips_all(self.sets.len()) {
-            // No table to ask: nothing is occluded, as `occluded_lanes` would find.
+        if self.asks_nothing(cull) {
+            // Nothing is occluded, as `occluded_lanes` would find.
             return [false; LANES];
         }
         self.occluded_lanes(
