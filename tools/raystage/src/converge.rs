@@ -360,11 +360,7 @@ pub fn converge(args: &ConvergeArgs) -> Result<(Reference, Vec<Curve>)> {
 
 /// `raystage converge`.
 pub fn run(args: &ConvergeArgs) -> Result<()> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        builder = builder.num_threads(n);
-    }
-    let pool = builder.build().context("cannot start worker threads")?;
+    let pool = crate::threads::pool(args.threads)?;
     let (reference, curves) = pool.install(|| converge(args))?;
     let stem = args
         .scene

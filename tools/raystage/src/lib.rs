@@ -4,5 +4,6 @@ pub mod converge;
 pub mod diagnostics;
 pub mod legacy_import;
 pub mod scene_load;
+pub mod threads;
 
 pub use scene_load::{Loaded, SceneFormat, load_scene};

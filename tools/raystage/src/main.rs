@@ -122,7 +122,7 @@ fn run(cli: Cli) -> Result<()> {
                 capture: true,
                 ..Default::default()
             });
-            let pool = pool(threads)?;
+            let pool = raystage::threads::pool(threads)?;
             let report = pool.install(|| e.run_until(&name))?;
             let files =
                 raystage_engine::dump::dump_stage(&e, &name, &dump).map_err(anyhow::Error::msg)?;
@@ -311,24 +311,9 @@ fn parse_sampler(s: &str) -> Result<raystage_core::SamplerKind, String> {
     raystage_core::SamplerKind::parse(s)
 }
 
-fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        anyhow::ensure!(n >= 1, "--threads must be at least 1");
-        builder = builder.num_threads(n);
-    }
-    // The calling thread is one of the workers: one thread fewer to start, and with
-    // `--threads 1` none at all, so freeing memory sends no TLB-flush interrupts to an idle
-    // worker (each one a wake-up of another virtual CPU: up to a millisecond here). Rayon
-    // then leaks the pool's registry, which the process needs until it exits anyway.
-    builder
-        .use_current_thread()
-        .build()
-        .context("cannot start worker threads")
-}
-
 fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()> {
     let (threads, seed, quiet) = (o.threads, o.seed, o.quiet);
+    let pool = raystage::threads::pool(threads)?;
     let mut e = engine();
     let loaded = load_scene(&mut e, scene)?;
     if !quiet {
@@ -404,7 +389,6 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
         per_sample_shading: false,
         sync_output: o.sync,
     });
-    let pool = pool(threads)?;
     let report = match &progressive {
         Some(p) => pool.install(|| e.run_progressive(p))?,
         None => pool.install(|| e.run())?,

@@ -1,0 +1,140 @@
+//! The worker threads of the subcommands: one rayon pool whose threads are spread one per CPU.
+//!
+//! Why pin: on a virtual machine whose idle virtual CPUs the host has descheduled, Linux sees
+//! the idle CPU as busy (`vcpu_is_preempted`), so a new thread stays on its parent's CPU and
+//! the two share it for milliseconds before the load balancer moves one. Measured on a
+//! 2-vCPU KVM guest: 4-17 ms of one CPU lost per run, 4% of `scene3.nic`'s wall time at
+//! `--threads 2` (BENCHMARKS.md, "Threads on their own CPUs"). Each thread is instead pinned
+//! to its own CPU of the allowed set (round robin past the set's size), starting with the
+//! calling thread's CPU. The tile loop hands out work dynamically, so a CPU that another
+//! process slows only takes fewer bands. `RAYSTAGE_NO_PIN=1` leaves placement to the kernel.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+
+/// The longest the caller waits for the new threads to be on their CPUs.
+const SETTLE_LIMIT: Duration = Duration::from_millis(20);
+
+/// A pool of `threads` workers (default: one per core) whose worker 0 is the calling thread,
+/// each pinned to its own CPU (module docs) unless `RAYSTAGE_NO_PIN` is set.
+///
+/// The calling thread being a worker starts one thread fewer, and none with `--threads 1`,
+/// so freeing memory sends no TLB-flush interrupts to an idle worker (each one a wake-up of
+/// another virtual CPU: up to a millisecond here). Rayon then leaks the pool's registry,
+/// which the process needs until it exits anyway.
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut builder = rayon::ThreadPoolBuilder::new().use_current_thread();
+    if let Some(n) = threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        builder = builder.num_threads(n);
+    }
+    let cpus = if std::env::var_os("RAYSTAGE_NO_PIN").is_some() {
+        Vec::new()
+    } else {
+        affinity::cpu_order()
+    };
+    let spread = cpus.len() >= 2 && threads.is_none_or(|n| n >= 2);
+    let pinned = Arc::new(AtomicUsize::new(0));
+    if spread {
+        let (cpus, pinned) = (cpus.clone(), Arc::clone(&pinned));
+        builder = builder.start_handler(move |i| {
+            affinity::pin(cpus[i % cpus.len()]);
+            pinned.fetch_add(1, Ordering::Release);
+        });
+    }
+    let pool = builder.build().context("cannot start worker threads")?;
+    if spread {
+        affinity::pin(cpus[0]);
+        // A new thread starts on its parent's CPU and may wait there for the parent's time
+        // slice before it can pin itself away: yield until every one has.
+        let others = pool.current_num_threads() - 1;
+        let t0 = Instant::now();
+        while pinned.load(Ordering::Acquire) < others && t0.elapsed() < SETTLE_LIMIT {
+            std::thread::yield_now();
+        }
+    }
+    Ok(pool)
+}
+
+#[cfg(target_os = "linux")]
+mod affinity {
+    /// The CPUs this process may run on, starting with the calling thread's (empty when
+    /// unknown).
+    pub(super) fn cpu_order() -> Vec<usize> {
+        // SAFETY: `cpu_set_t` is plain bits; the calls only write the set they are given.
+        let (cpus, here) = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+                return Vec::new();
+            }
+            let cpus: Vec<usize> = (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect();
+            (cpus, libc::sched_getcpu())
+        };
+        let start = cpus
+            .iter()
+            .position(|&c| i64::try_from(c).ok() == Some(i64::from(here)))
+            .unwrap_or(0);
+        let mut order = cpus[start..].to_vec();
+        order.extend_from_slice(&cpus[..start]);
+        order
+    }
+
+    /// Keeps the calling thread on `cpu` (best effort: a refusal leaves it where it was).
+    pub(super) fn pin(cpu: usize) {
+        // SAFETY: as above.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(cpu, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+mod affinity {
+    /// No pinning off Linux: placement is left to the kernel.
+    pub(super) fn cpu_order() -> Vec<usize> {
+        Vec::new()
+    }
+
+    pub(super) fn pin(_cpu: usize) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pool_has_the_threads_asked_for_and_runs_work_on_each() {
+        // Each pool in a thread of its own: the calling thread stays worker 0 of its pool.
+        for n in [1, 2, 3] {
+            std::thread::spawn(move || {
+                let pool = pool(Some(n)).expect("pool");
+                assert_eq!(pool.current_num_threads(), n);
+                let ran = AtomicUsize::new(0);
+                pool.broadcast(|_| ran.fetch_add(1, Ordering::Relaxed));
+                assert_eq!(ran.load(Ordering::Relaxed), n);
+            })
+            .join()
+            .expect("no panic");
+        }
+        let zero = std::thread::spawn(|| pool(Some(0)).is_err()).join();
+        assert!(zero.expect("no panic"), "zero threads is an error");
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn the_cpu_order_lists_each_allowed_cpu_once() {
+        let order = affinity::cpu_order();
+        assert!(!order.is_empty());
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), order.len(), "each CPU once");
+    }
+}
