@@ -435,6 +435,11 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
             .and_then(|mut f| f.write_all(line.as_bytes()))
             .with_context(|| format!("cannot append to the output: log {}", log.display()))?;
     }
+    // The process ends after this: freeing the world's buffers one by one (each unmapping a
+    // TLB-flush interrupt to the workers' CPUs) and waking the workers to stop would only
+    // delay the exit, which frees everything at once.
+    std::mem::forget(e);
+    std::mem::forget(pool);
     Ok(())
 }
 
