@@ -201,25 +201,38 @@ crate::simd_dispatch!(
 /// (one call for all: a call per bundle cost more than its lanes).
 #[inline(always)]
 fn widen_lanes(bundles: &[RayBundle], lo: &mut Lanes3, hi: &mut Lanes3) {
+    // Full bundles (all but a tile's last, at most) fold every lane into local
+    // accumulators, which stay in registers; through the callers' arrays, each bundle's
+    // masked stores were reloaded by the next.
+    let (mut l, mut h) = (*lo, *hi);
     for b in bundles {
-        let dirs = [&b.x, &b.y, &b.z];
-        for (axis, d) in dirs.iter().enumerate() {
-            for l in 0..LANES {
-                let inside = l < b.len;
-                let v = d[l];
-                lo[axis][l] = if inside {
-                    lo[axis][l].min(v)
+        let d = [&b.x, &b.y, &b.z];
+        if b.len == LANES {
+            for axis in 0..3 {
+                for k in 0..LANES {
+                    l[axis][k] = l[axis][k].min(d[axis][k]);
+                    h[axis][k] = h[axis][k].max(d[axis][k]);
+                }
+            }
+            continue;
+        }
+        for axis in 0..3 {
+            for k in 0..LANES {
+                let inside = k < b.len;
+                l[axis][k] = if inside {
+                    l[axis][k].min(d[axis][k])
                 } else {
-                    lo[axis][l]
+                    l[axis][k]
                 };
-                hi[axis][l] = if inside {
-                    hi[axis][l].max(v)
+                h[axis][k] = if inside {
+                    h[axis][k].max(d[axis][k])
                 } else {
-                    hi[axis][l]
+                    h[axis][k]
                 };
             }
         }
     }
+    (*lo, *hi) = (l, h);
 }
 
 /// Calls `f(k, lanes with key k)` for each distinct `key` among the set lanes of `lanes`, in
