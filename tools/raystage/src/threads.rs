@@ -4,10 +4,11 @@
 //! the idle CPU as busy (`vcpu_is_preempted`), so a new thread stays on its parent's CPU and
 //! the two share it for milliseconds before the load balancer moves one. Measured on a
 //! 2-vCPU KVM guest: 4-17 ms of one CPU lost per run, 4% of `scene3.nic`'s wall time at
-//! `--threads 2` (BENCHMARKS.md, "Threads on their own CPUs"). Each thread is instead pinned
-//! to its own CPU of the allowed set (round robin past the set's size), starting with the
-//! calling thread's CPU. The tile loop hands out work dynamically, so a CPU that another
-//! process slows only takes fewer bands. `RAYSTAGE_NO_PIN=1` leaves placement to the kernel.
+//! `--threads 2` (BENCHMARKS.md, "Threads on their own CPUs"). A pool with a thread for
+//! every CPU the process may use instead pins each to its own (round robin past the set's
+//! size), starting with the calling thread's CPU. The tile loop hands out work dynamically,
+//! so a CPU that another process slows only takes fewer bands. A smaller pool is left to the
+//! kernel, and so is every pool under `RAYSTAGE_NO_PIN=1`.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -18,25 +19,39 @@ use anyhow::{Context, Result};
 /// The longest the caller waits for the new threads to be on their CPUs.
 const SETTLE_LIMIT: Duration = Duration::from_millis(20);
 
-/// A pool of `threads` workers (default: one per core) whose worker 0 is the calling thread,
-/// each pinned to its own CPU (module docs) unless `RAYSTAGE_NO_PIN` is set.
+/// A pool of `threads` workers (default: one per core) whose worker 0 is the calling thread.
+/// Where the pool has a thread for every CPU the process may use, each is pinned to its own
+/// (module docs) unless `RAYSTAGE_NO_PIN` is set.
 ///
 /// The calling thread being a worker starts one thread fewer, and none with `--threads 1`,
 /// so freeing memory sends no TLB-flush interrupts to an idle worker (each one a wake-up of
 /// another virtual CPU: up to a millisecond here). Rayon then leaks the pool's registry,
 /// which the process needs until it exits anyway.
 pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    let mut builder = rayon::ThreadPoolBuilder::new().use_current_thread();
     if let Some(n) = threads {
         anyhow::ensure!(n >= 1, "--threads must be at least 1");
-        builder = builder.num_threads(n);
     }
+    // Rayon's own default: `RAYON_NUM_THREADS`, else the cores this process may use.
+    let n = threads
+        .or_else(|| {
+            std::env::var("RAYON_NUM_THREADS")
+                .ok()?
+                .parse()
+                .ok()
+                .filter(|&n| n > 0)
+        })
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+    let mut builder = rayon::ThreadPoolBuilder::new()
+        .use_current_thread()
+        .num_threads(n);
     let cpus = if std::env::var_os("RAYSTAGE_NO_PIN").is_some() {
         Vec::new()
     } else {
         affinity::cpu_order()
     };
-    let spread = cpus.len() >= 2 && threads.is_none_or(|n| n >= 2);
+    // Only a pool that fills every allowed CPU is pinned: a smaller one on a bigger machine
+    // is better placed by the kernel, which sees the other processes.
+    let spread = cpus.len() >= 2 && n >= cpus.len();
     let pinned = Arc::new(AtomicUsize::new(0));
     if spread {
         let (cpus, pinned) = (cpus.clone(), Arc::clone(&pinned));
