@@ -3,6 +3,8 @@
 #   bash tools/bench-legacy.sh [runs]
 # Prints the median wall time of `runs` runs (default 5) per scene and thread count, and the
 # speed-up against the original program's single-threaded times (g++ -O2, this machine kind).
+# SCENES="scenes/legacy/scene3.nic ..." times only those of the four scenes; RAYSTAGE=<binary>
+# times another build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-5}
@@ -10,9 +12,13 @@ runs=${1:-5}
 declare -A original=(
   [scenes/legacy/scene3.nic]=1.22 [scenes/legacy/obj.nic]=9.96
   [scenes/legacy/pyramid.nic]=13.06 [scenes/legacy/nineclicks2016/scene1.nic]=27.18)
+scenes=${SCENES:-scenes/legacy/scene3.nic scenes/legacy/obj.nic scenes/legacy/pyramid.nic scenes/legacy/nineclicks2016/scene1.nic}
+for scene in $scenes; do
+  [ -n "${original[$scene]:-}" ] || { echo "not one of the four timed scenes: $scene" >&2; exit 2; }
+done
 out=$(mktemp -d)
 printf '%-42s %8s %8s %9s %9s\n' scene original "1 thr" "2 thr" "speed-up 1/2"
-for scene in scenes/legacy/scene3.nic scenes/legacy/obj.nic scenes/legacy/pyramid.nic scenes/legacy/nineclicks2016/scene1.nic; do
+for scene in $scenes; do
   line=$(printf '%-42s %8s' "$scene" "${original[$scene]}")
   ratios=""
   for threads in 1 2; do
