@@ -1,14 +1,15 @@
 //! The worker threads of the subcommands: one rayon pool whose threads are spread one per CPU.
 //!
-//! Why pin: on a virtual machine whose idle virtual CPUs the host has descheduled, Linux sees
-//! the idle CPU as busy (`vcpu_is_preempted`), so a new thread stays on its parent's CPU and
-//! the two share it for milliseconds before the load balancer moves one. Measured on a
-//! 2-vCPU KVM guest: 4-17 ms of one CPU lost per run, 4% of `scene3.nic`'s wall time at
-//! `--threads 2` (BENCHMARKS.md, "Threads on their own CPUs"). A pool with a thread for
-//! every CPU the process may use instead pins each to its own (round robin past the set's
-//! size), starting with the calling thread's CPU. The tile loop hands out work dynamically,
-//! so a CPU that another process slows only takes fewer bands. A smaller pool is left to the
-//! kernel, and so is every pool under `RAYSTAGE_NO_PIN=1`.
+//! Why pin: on a virtual machine, Linux left a new thread on its parent's CPU and the two
+//! shared it for milliseconds while the other CPU idled, until the load balancer moved one
+//! (likely because a guest counts an idle virtual CPU that the host has descheduled as busy:
+//! `vcpu_is_preempted`). Measured on a 2-vCPU KVM guest: 4-17 ms of one CPU lost per run;
+//! pinned, `scene3.nic` at `--threads 2` took 0.93-0.96 of the time in alternating pairs
+//! (BENCHMARKS.md, "Threads on their own CPUs"). A pool with a thread for every CPU the
+//! process may use pins each to its own (round robin past the set's size), starting with the
+//! calling thread's CPU. The tile loop hands out work dynamically, so a CPU that another
+//! process slows only takes fewer bands. A smaller pool is left to the kernel, and so is
+//! every pool under `RAYSTAGE_NO_PIN=1`.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
