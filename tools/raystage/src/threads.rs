@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 
-/// The longest the caller waits for the new threads to be on their CPUs.
+/// The longest the caller waits for the new threads to start.
 const SETTLE_LIMIT: Duration = Duration::from_millis(20);
 
 /// A pool of `threads` workers (default: one per core) whose worker 0 is the calling thread.
@@ -45,7 +45,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut builder = rayon::ThreadPoolBuilder::new()
         .use_current_thread()
         .num_threads(n);
-    let cpus = if std::env::var_os("RAYSTAGE_NO_PIN").is_some() {
+    let cpus = if std::env::var_os("RAYSTAGE_NO_PIN").is_some_and(|v| v != "0") {
         Vec::new()
     } else {
         affinity::cpu_order()
@@ -53,22 +53,24 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     // Only a pool that fills every allowed CPU is pinned: a smaller one on a bigger machine
     // is better placed by the kernel, which sees the other processes.
     let spread = cpus.len() >= 2 && n >= cpus.len();
-    let pinned = Arc::new(AtomicUsize::new(0));
+    let started = Arc::new(AtomicUsize::new(0));
     if spread {
-        let (cpus, pinned) = (cpus.clone(), Arc::clone(&pinned));
+        let (cpus, started) = (cpus.clone(), Arc::clone(&started));
         builder = builder.start_handler(move |i| {
+            // Counted first: the caller waits only for this thread to have run, not for
+            // its CPU to be free (another process may hold it).
+            started.fetch_add(1, Ordering::Release);
             affinity::pin(cpus[i % cpus.len()]);
-            pinned.fetch_add(1, Ordering::Release);
         });
     }
     let pool = builder.build().context("cannot start worker threads")?;
     if spread {
         affinity::pin(cpus[0]);
         // A new thread starts on its parent's CPU and may wait there for the parent's time
-        // slice before it can pin itself away: yield until every one has.
+        // slice before it can pin itself away: yield until every one has started.
         let others = pool.current_num_threads() - 1;
         let t0 = Instant::now();
-        while pinned.load(Ordering::Acquire) < others && t0.elapsed() < SETTLE_LIMIT {
+        while started.load(Ordering::Acquire) < others && t0.elapsed() < SETTLE_LIMIT {
             std::thread::yield_now();
         }
     }
