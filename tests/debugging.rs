@@ -143,7 +143,11 @@ fn build_bvh_runs_once_there_are_enough_objects() {
         .get::<raystage_engine::SceneGeometry>()
         .unwrap();
     assert!(!linear.has_top_level());
-    let basis = *e.resources().get::<raystage_core::CameraBasis>().unwrap();
+    let basis = *e
+        .resources()
+        .get::<raystage_engine::stages::camera::CameraView>()
+        .unwrap()
+        .0;
     let mut e2 = engine_with(&path);
     e2.run_until("build-bvh").unwrap();
     let bvh = e2

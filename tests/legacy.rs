@@ -138,7 +138,11 @@ fn huge_sphere_blocks(scene: &Path, min_radius: f64) -> Vec<bool> {
     e.run_until("link").expect("runs to link");
     let (w, h) = (e.settings().width, e.settings().height);
     assert_eq!(w, 640);
-    let basis = *e.resources().get::<CameraBasis>().unwrap();
+    let basis = e
+        .resources()
+        .get::<raystage_engine::stages::camera::CameraView>()
+        .unwrap()
+        .0;
     let geometry = e
         .resources()
         .get::<raystage_engine::SceneGeometry>()

@@ -6,6 +6,7 @@ mod debugging;
 mod determinism;
 mod features;
 mod golden;
+mod integrator_plugin;
 mod legacy;
 mod plan;
 mod robustness;

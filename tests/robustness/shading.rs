@@ -2,7 +2,7 @@
 
 use hecs::World;
 use raystage_core::{Camera, DVec3, Light, Surface};
-use raystage_engine::stages::shade::refract;
+use raystage_legacy_shading::shade::refract;
 use raystage_shapes::{Plane, Sphere};
 use raystage_textures::Solid;
 

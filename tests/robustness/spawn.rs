@@ -4,7 +4,7 @@ use hecs::World;
 use raystage_core::DVec3;
 use raystage_core::float::gamma;
 use raystage_core::{Light, Ray};
-use raystage_engine::stages::shade::refract;
+use raystage_legacy_shading::shade::refract;
 use raystage_shapes::{Plane, Sphere, Triangle};
 
 use super::*;
@@ -238,7 +238,7 @@ fn case_05_shadow_ray_to_a_light_on_a_surface_is_not_blocked_by_it() {
             let s = g.surface(&ray, &hit);
             let origin = raystage_core::float::offset_ray_origin(s.p, s.p_error, s.n, light - s.p);
             // The same segment the shading stage tests.
-            let t_max = raystage_engine::stages::shade::SHADOW_T_MAX;
+            let t_max = raystage_legacy_shading::shade::SHADOW_T_MAX;
             if g.occluded(&Ray::new(origin, light - origin), t_max) {
                 shadowed += 1;
             }

@@ -83,7 +83,14 @@ pub struct RenderSettings {
     pub samples: Option<u32>,
     /// Output file (PPM or PNG by extension); the CLI's `-o` overrides it.
     pub output: Option<String>,
+    /// The light-transport model, by its registered name (`Some("normals")`); `None` is
+    /// [`DEFAULT_INTEGRATOR`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<String>,
 }
+
+/// The integrator of a scene that names none: the legacy shading model.
+pub const DEFAULT_INTEGRATOR: &str = "legacy";
 
 impl Default for RenderSettings {
     fn default() -> Self {
@@ -102,11 +109,18 @@ impl Default for RenderSettings {
             randomisation: crate::Randomisation::Paired,
             samples: None,
             output: None,
+            integrator: None,
         }
     }
 }
 
 impl RenderSettings {
+    /// The chosen integrator's name ([`DEFAULT_INTEGRATOR`] when the scene names none).
+    #[must_use]
+    pub fn integrator(&self) -> &str {
+        self.integrator.as_deref().unwrap_or(DEFAULT_INTEGRATOR)
+    }
+
     /// Samples per pixel: `samples` with random positions when given, else `N * N` (at
     /// least 1).
     #[must_use]

@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use raystage_core::{CameraBasis, TraversalCost};
+use raystage_core::TraversalCost;
 
 use crate::{Engine, FrameCapture, Resources, SceneGeometry, SceneTables};
 
@@ -147,7 +147,9 @@ pub fn traversal_heat_map(
     w: u32,
     h: u32,
 ) -> Result<Vec<PathBuf>, String> {
-    let Some(basis) = resources.get::<CameraBasis>() else {
+    let Some(crate::stages::camera::CameraView(basis)) =
+        resources.get::<crate::stages::camera::CameraView>()
+    else {
         return Ok(Vec::new());
     };
     let mut costs = Vec::with_capacity((w * h) as usize);
@@ -212,7 +214,7 @@ pub fn dump_stage(engine: &Engine, stage: &str, dir: &Path) -> Result<Vec<PathBu
         .stages()
         .iter()
         .find(|s| s.name == stage)
-        .and_then(|s| s.dump)
+        .and_then(|s| s.extra.dump)
     {
         out.extend(f(engine.resources(), dir)?);
     }

@@ -12,136 +12,19 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hecs::World;
-use raystage_core::{RenderSettings, Validate};
+use raystage_core::RenderSettings;
 use serde::Serialize;
-use serde::de::DeserializeOwned;
 
-use crate::stage::{PlanInput, StageFn, TileFn};
+use raystage_pipeline::{Assembly, Registries, StageAccess, StageResources};
+
+use crate::stage::{StageFn, TileFn};
 use crate::{
-    ComponentRegistry, Counters, EngineError, Film, Phase, Plan, Plugin, Resources, SceneError,
-    Stage, StageContext,
+    ComponentRegistry, Counters, EngineError, Film, Phase, Plan, PlanInput, Render, Resources,
+    SceneError, Stage, StageContext,
 };
 
 /// Progress callback: `(tiles done, tiles total)`.
 pub type Progress = Arc<dyn Fn(u64, u64) + Send + Sync>;
-
-/// Collects plugins' components and stages.
-pub struct EngineBuilder {
-    registry: ComponentRegistry,
-    stages: Vec<Stage>,
-    plugins: Vec<&'static str>,
-    current: &'static str,
-}
-
-impl Default for EngineBuilder {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl EngineBuilder {
-    /// A builder holding the engine's own [`crate::stages::CorePlugin`]: camera, lights,
-    /// surfaces, names, and the stages that need no concrete shape or texture.
-    #[must_use]
-    pub fn new() -> Self {
-        let mut b = Self {
-            registry: ComponentRegistry::default(),
-            stages: Vec::new(),
-            plugins: Vec::new(),
-            current: "",
-        };
-        b.add_plugin_mut(&crate::stages::CorePlugin);
-        b
-    }
-
-    /// Adds a plugin (builder style).
-    #[must_use]
-    pub fn add_plugin(mut self, plugin: impl Plugin) -> Self {
-        self.add_plugin_mut(&plugin);
-        self
-    }
-
-    /// Adds a plugin.
-    pub fn add_plugin_mut(&mut self, plugin: &dyn PluginDyn) -> &mut Self {
-        let prev = self.current;
-        self.current = plugin.plugin_name();
-        self.plugins.push(self.current);
-        plugin.build_dyn(self);
-        self.current = prev;
-        self
-    }
-
-    /// Registers component `T` under its scene-file `name`.
-    pub fn register_component<T>(&mut self, name: &'static str) -> &mut Self
-    where
-        T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
-    {
-        self.registry.register::<T>(name, self.current, &[]);
-        self
-    }
-
-    /// Registers component `T` with tags that stages can count by (see
-    /// [`crate::Need::Tagged`]); shapes with bounds use [`crate::stage::BOUNDED_SHAPE`].
-    pub fn register_tagged_component<T>(
-        &mut self,
-        name: &'static str,
-        tags: &'static [&'static str],
-    ) -> &mut Self
-    where
-        T: Serialize + DeserializeOwned + Validate + Send + Sync + 'static,
-    {
-        self.registry.register::<T>(name, self.current, tags);
-        self
-    }
-
-    /// Adds a stage; it runs in its phase after the stages registered before it.
-    pub fn add_stage(&mut self, mut stage: Stage) -> &mut Self {
-        debug_assert!(
-            !self.stages.iter().any(|s| s.name == stage.name),
-            "stage `{}` registered twice",
-            stage.name
-        );
-        stage.plugin = self.current;
-        self.stages.push(stage);
-        self
-    }
-
-    /// The engine, with an empty world and default settings.
-    #[must_use]
-    pub fn build(self) -> Engine {
-        let mut stages = self.stages;
-        // Stable: registration order inside a phase.
-        stages.sort_by_key(|s| s.phase);
-        Engine {
-            registry: Arc::new(self.registry),
-            stages: stages.into(),
-            plugins: self.plugins,
-            world: World::new(),
-            settings: RenderSettings::default(),
-            resources: Resources::default(),
-            progress: None,
-            source: SceneSource::default(),
-            modes: crate::frame::Modes::default(),
-        }
-    }
-}
-
-/// Object-safe view of [`Plugin`] so builders can take `&dyn`.
-pub trait PluginDyn {
-    /// See [`Plugin::build`].
-    fn build_dyn(&self, engine: &mut EngineBuilder);
-    /// See [`Plugin::name`].
-    fn plugin_name(&self) -> &'static str;
-}
-
-impl<P: Plugin> PluginDyn for P {
-    fn build_dyn(&self, engine: &mut EngineBuilder) {
-        self.build(engine);
-    }
-    fn plugin_name(&self) -> &'static str {
-        self.name()
-    }
-}
 
 /// Time spent in one stage.
 #[derive(Clone, Debug, Serialize)]
@@ -183,7 +66,9 @@ pub struct RunReport {
 /// A configured engine with a scene.
 pub struct Engine {
     registry: Arc<ComponentRegistry>,
+    registries: Arc<Registries>,
     stages: Arc<[Stage]>,
+    accesses: Arc<[StageAccess]>,
     plugins: Vec<&'static str>,
     world: World,
     settings: RenderSettings,
@@ -222,6 +107,50 @@ impl SceneSource {
 }
 
 impl Engine {
+    /// The engine of the registered parts, with an empty world and default settings.
+    pub(crate) fn from_parts(parts: Assembly<Render>) -> Self {
+        let accesses = parts.stages.iter().map(Stage::access).collect();
+        Engine {
+            registry: Arc::new(parts.components),
+            registries: Arc::new(parts.registries),
+            stages: parts.stages.into(),
+            accesses,
+            plugins: parts.plugins,
+            world: World::new(),
+            settings: RenderSettings::default(),
+            resources: Resources::default(),
+            progress: None,
+            source: SceneSource::default(),
+            modes: crate::frame::Modes::default(),
+        }
+    }
+
+    /// The other registries (integrators...).
+    #[must_use]
+    pub fn registries(&self) -> &Registries {
+        &self.registries
+    }
+
+    /// `Err` unless the scene's integrator is registered (the error lists those that are).
+    pub fn check_integrator(&self) -> Result<(), EngineError> {
+        let chosen = self.settings.integrator();
+        let known = crate::integrator::names(&self.registries);
+        if known.contains(&chosen) {
+            return Ok(());
+        }
+        Err(EngineError::Settings(if known.is_empty() {
+            format!(
+                "integrator `{chosen}` is not registered, and no plugin registers any \
+                 (add DefaultPlugins or an integrator plugin)"
+            )
+        } else {
+            format!(
+                "integrator `{chosen}` is not registered; registered: {}",
+                known.join(", ")
+            )
+        }))
+    }
+
     /// Component registry (for scene files and dumps).
     #[must_use]
     pub fn registry(&self) -> &ComponentRegistry {
@@ -337,7 +266,8 @@ impl Engine {
             &PlanInput {
                 world: &self.world,
                 settings: &self.settings,
-                registry: &self.registry,
+                components: &self.registry,
+                registries: &self.registries,
                 force_all: self.modes.force_all,
             },
         )
@@ -403,6 +333,7 @@ impl Engine {
     ) -> Result<RunReport, EngineError> {
         let start = Instant::now();
         check_settings(&self.settings)?;
+        self.check_integrator()?;
         let plan = self.plan();
         let stages = Arc::clone(&self.stages);
         let last = stop.unwrap_or(stages.len().saturating_sub(1));
@@ -430,7 +361,7 @@ impl Engine {
 
         for i in 0..first_tile {
             if runs(i) {
-                times.push(self.run_world_stage(&stages[i])?);
+                times.push(self.run_world_stage(i)?);
             }
         }
 
@@ -443,14 +374,9 @@ impl Engine {
             })
             .collect();
         if !tile_stages.is_empty() {
-            let writes = |name: &str| {
-                tile_stages
-                    .iter()
-                    .any(|(i, _)| stages[*i].writes.contains(&name))
-            };
-            let film_from = if writes("pixel-colors") {
+            let film_from = if self.tiles_write::<crate::PixelColors>(&tile_stages) {
                 Some(FilmSource::Pixels)
-            } else if writes("sample-radiance") && spp == 1 {
+            } else if self.tiles_write::<crate::SampleRadiance>(&tile_stages) && spp == 1 {
                 Some(FilmSource::Samples)
             } else {
                 None
@@ -460,7 +386,7 @@ impl Engine {
                 ..stages.len())
                 .find(|&i| runs(i))
                 .filter(|_| progressive.is_none() && film_from.is_some())
-                .and_then(|i| Some((i, stages[i].stream?(&self.settings))));
+                .and_then(|i| Some((i, stages[i].extra.stream?(&self.settings))));
             let sink = streamed
                 .as_mut()
                 .map(|(_, s)| &mut **s as &mut dyn crate::RowSink);
@@ -500,7 +426,7 @@ impl Engine {
                     phase: stages[i].phase.name(),
                     seconds: seconds.as_secs_f64(),
                 }),
-                _ if runs(i) => times.push(self.run_world_stage(&stages[i])?),
+                _ if runs(i) => times.push(self.run_world_stage(i)?),
                 _ => {}
             }
         }
@@ -558,17 +484,17 @@ impl Engine {
         let mut pass = 0u32;
         loop {
             let first = pass.saturating_mul(spp);
-            self.resources.insert(raystage_core::SampleSet {
+            let set = raystage_core::SampleSet {
                 kind,
                 seed: self.settings.seed,
                 first,
                 count: spp,
                 randomisation: self.settings.randomisation,
-            });
+            };
             let pass_start = Instant::now();
             let estimate = progressive.is_some() || !self.modes.no_error_estimate;
             let (film, t, c, capture, pass_stats, in_sink) =
-                self.run_tiles(tile_stages, film_from, estimate, sink.take());
+                self.run_tiles(tile_stages, set, film_from, estimate, sink.take());
             streamed += in_sink;
             pass += 1;
             for (a, b) in times.iter_mut().zip(t) {
@@ -610,7 +536,6 @@ impl Engine {
                 break;
             }
         }
-        self.resources.remove::<raystage_core::SampleSet>();
         let film = if pass > 1 {
             film_from.and(stats.as_ref().map(PixelStats::mean_film))
         } else {
@@ -624,7 +549,19 @@ impl Engine {
         (film, times, counters, stats, summary, streamed)
     }
 
-    fn run_world_stage(&mut self, stage: &Stage) -> Result<StageTime, EngineError> {
+    /// Whether one of `tile_stages` writes the tile buffer `B`.
+    pub(crate) fn tiles_write<B: raystage_pipeline::ItemBuffer>(
+        &self,
+        tile_stages: &[(usize, TileFn)],
+    ) -> bool {
+        let slot = raystage_pipeline::Slot::of::<raystage_pipeline::Buffer<B>>();
+        tile_stages
+            .iter()
+            .any(|(i, _)| self.stages[*i].writes.contains(&slot))
+    }
+
+    fn run_world_stage(&mut self, i: usize) -> Result<StageTime, EngineError> {
+        let stage = &self.stages[i];
         let StageFn::World(f) = stage.run else {
             unreachable!("world phases hold world stages (checked at registration)")
         };
@@ -632,7 +569,7 @@ impl Engine {
         let mut cx = StageContext {
             world: &self.world,
             settings: &self.settings,
-            resources: &mut self.resources,
+            resources: StageResources::new(&mut self.resources, &self.accesses[i]),
             force_all: self.modes.force_all,
             sync_output: self.modes.sync_output,
         };

@@ -316,7 +316,10 @@ pub fn accumulate_tile(
     band_width: usize,
 ) {
     let spp = tile.spp as usize;
-    if tile.samples.len() != tile.pixel_count() * spp {
+    let Some(shaded) = tile.buffers.get::<crate::SampleRadiance>() else {
+        return; // shading did not run
+    };
+    if shaded.samples.len() != tile.pixel_count() * spp {
         return; // shading did not run
     }
     let (tw, th, x0) = (tile.width as usize, tile.height as usize, tile.x0 as usize);
@@ -326,8 +329,8 @@ pub fn accumulate_tile(
         let start = ty * band_width + x0;
         for tx in 0..tw {
             let i = ty * tw + tx;
-            let samples = &tile.samples[i * spp..(i + 1) * spp];
-            let valid = &tile.valid[i * spp..(i + 1) * spp];
+            let samples = &shaded.samples[i * spp..(i + 1) * spp];
+            let valid = &shaded.valid[i * spp..(i + 1) * spp];
             // Dropped samples add `+0`, which changes no sum (each starts at `+0`, and a sum
             // in round-to-nearest is never `-0` then): the sums are those of the finite
             // samples in order, without a branch per sample.

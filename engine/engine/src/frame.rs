@@ -1,8 +1,9 @@
 //! Per-frame context and per-tile buffers for tile stages.
 
-use raystage_core::{BundleHits, LANES, Ray, RayBundle, RenderSettings, Rgb};
+use raystage_core::{BundleHits, LANES, Ray, RayBundle, RenderSettings, Rgb, SampleSet};
+use raystage_pipeline::{Buffers, ItemBuffer, SharedResources};
 
-use crate::{Counters, Resources, SceneHit};
+use crate::{Counters, SceneHit};
 
 /// Tile width in pixels.
 pub const TILE_WIDTH: u32 = 16;
@@ -14,10 +15,12 @@ pub const TILE_HEIGHT: u32 = 8;
 pub struct FrameContext<'a> {
     /// Render settings.
     pub settings: &'a RenderSettings,
-    /// Resources written by Extract and Accelerate stages.
-    pub resources: &'a Resources,
+    /// Resources written by Extract and Accelerate stages, as far as the stage declares them.
+    pub resources: SharedResources<'a>,
     /// Samples per pixel.
     pub spp: u32,
+    /// The samples this pass takes (all `spp` from index 0, or a progressive pass's).
+    pub samples: SampleSet,
     /// How the engine runs: statistics, capture, forced stages.
     pub modes: Modes,
 }
@@ -155,24 +158,13 @@ pub struct Tile {
     pub image_width: u32,
     /// Samples per pixel.
     pub spp: u32,
-    /// Camera rays in bundles (Generate): all of a bundle's rays start at the eye.
-    pub rays: Kept<RayBundle>,
-    /// Closest hits of each bundle's rays (Cast), parallel to `rays`; lanes at or past the
-    /// bundle's length have none.
-    pub hits: Kept<BundleHits>,
-    /// Colour of each sample (Shade); non-finite samples are marked in `valid`.
-    pub samples: Vec<Rgb>,
-    /// Whether each sample's colour is finite.
-    pub valid: Vec<bool>,
-    /// Pixel colours (Resolve).
-    pub pixels: Vec<Rgb>,
+    /// The tile's typed buffers ([`CameraRays`], [`PrimaryHits`], [`SampleRadiance`],
+    /// [`PixelColors`], and any a plugin's stages declare), kept from tile to tile.
+    pub buffers: Buffers,
     /// Work counters.
     pub counters: Counters,
     /// Debug buffers, present only in capture mode.
     pub capture: Option<Box<CaptureBuffers>>,
-    /// The shade stage's lane buffers, kept from tile to tile (made once per thread: made
-    /// per tile, their zeroing was a memset of kilobytes each time).
-    pub(crate) shade_scratch: Option<Box<crate::stages::shade::LaneScratch>>,
 }
 
 impl Tile {
@@ -186,14 +178,9 @@ impl Tile {
             height: 0,
             image_width,
             spp,
-            rays: Kept::default(),
-            hits: Kept::default(),
-            samples: Vec::new(),
-            valid: Vec::new(),
-            pixels: Vec::new(),
+            buffers: Buffers::default(),
             counters: Counters::default(),
             capture: None,
-            shade_scratch: None,
         }
     }
 
@@ -203,11 +190,7 @@ impl Tile {
         self.y0 = y0;
         self.width = width;
         self.height = height;
-        self.rays.clear();
-        self.hits.clear();
-        self.samples.clear();
-        self.valid.clear();
-        self.pixels.clear();
+        self.buffers.clear();
         if let Some(c) = &mut self.capture {
             c.clear();
         }
@@ -241,20 +224,24 @@ impl Tile {
         (k / LANES, k % LANES)
     }
 
-    /// Camera ray of sample index `k`.
+    /// Camera ray of sample index `k` (after Generate).
     #[inline]
     #[must_use]
     pub fn ray(&self, k: usize) -> Ray {
         let (b, l) = Self::bundle_lane(k);
-        self.rays[b].ray(l)
+        self.buffers
+            .get::<CameraRays>()
+            .expect("camera rays were made")
+            .0[b]
+            .ray(l)
     }
 
-    /// Closest hit of sample index `k`'s camera ray.
+    /// Closest hit of sample index `k`'s camera ray (after Cast).
     #[inline]
     #[must_use]
     pub fn hit(&self, k: usize) -> Option<SceneHit> {
         let (b, l) = Self::bundle_lane(k);
-        SceneHit::from_lane(&self.hits[b], l)
+        SceneHit::from_lane(&self.buffers.get::<PrimaryHits>()?.0[b], l)
     }
 
     /// Row-major index in the whole image of the tile's pixel `i` (keys random streams).
@@ -263,5 +250,53 @@ impl Tile {
     pub fn global_pixel(&self, i: usize) -> u64 {
         let (x, y) = self.pixel_xy(i);
         u64::from(y) * u64::from(self.image_width) + u64::from(x)
+    }
+}
+
+/// Camera rays in bundles (Generate): all of a bundle's rays start at the eye.
+#[derive(Default)]
+pub struct CameraRays(pub Kept<RayBundle>);
+
+/// Closest hits of each camera-ray bundle (Cast), parallel to [`CameraRays`]; lanes at or
+/// past the bundle's length have none.
+#[derive(Default)]
+pub struct PrimaryHits(pub Kept<BundleHits>);
+
+/// Colour of each sample (Shade); non-finite samples are marked in `valid` and stored as
+/// `+0`.
+#[derive(Default)]
+pub struct SampleRadiance {
+    /// Colours, by sample index `i * spp + s`.
+    pub samples: Vec<Rgb>,
+    /// Whether each sample's colour is finite.
+    pub valid: Vec<bool>,
+}
+
+/// Pixel colours of the tile (Resolve), row-major.
+#[derive(Default)]
+pub struct PixelColors(pub Vec<Rgb>);
+
+impl ItemBuffer for CameraRays {
+    fn clear(&mut self) {
+        self.0.clear();
+    }
+}
+
+impl ItemBuffer for PrimaryHits {
+    fn clear(&mut self) {
+        self.0.clear();
+    }
+}
+
+impl ItemBuffer for SampleRadiance {
+    fn clear(&mut self) {
+        self.samples.clear();
+        self.valid.clear();
+    }
+}
+
+impl ItemBuffer for PixelColors {
+    fn clear(&mut self) {
+        self.0.clear();
     }
 }

@@ -57,6 +57,13 @@ impl Phase {
     }
 }
 
+impl raystage_pipeline::PhaseOrder for Phase {
+    const ALL: &'static [Phase] = &Phase::ALL;
+    fn name(self) -> &'static str {
+        Phase::name(self)
+    }
+}
+
 impl fmt::Display for Phase {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())

@@ -261,11 +261,11 @@ impl<'de> Visitor<'de> for EntitySeed<'_> {
 }
 
 struct ComponentSeed<'a> {
-    entry: &'a crate::registry::ComponentEntry,
+    entry: &'a raystage_pipeline::Entry<raystage_pipeline::ComponentEntry>,
 }
 
 impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
-    type Value = crate::registry::Insert;
+    type Value = raystage_pipeline::Insert;
     fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         let mut erased = <dyn erased_serde::Deserializer<'de>>::erase(d);
         self.entry

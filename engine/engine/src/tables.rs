@@ -3,99 +3,9 @@
 use std::collections::HashMap;
 
 use hecs::{Entity, World};
-use raystage_core::{Rgb, ShapeSet, Surface, Texture};
+use raystage_core::{Rgb, ShapeSet, Texture};
 
-/// The shading description of one scene object.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Material {
-    /// Reflection, transparency, unlit.
-    pub surface: Surface,
-    /// Texture slot, or `None` when the colour is the constant `color`.
-    pub texture: Option<u32>,
-    /// Colour used when `texture` is `None`.
-    pub color: Rgb,
-}
-
-/// The material values the lane path reads, one column per value indexed by object id, so
-/// that lanes gather them branch-free (never empty: a scene without objects gets one unused
-/// row, so gathers need no bounds case).
-#[derive(Clone, Debug, Default)]
-pub struct MaterialColumns {
-    /// Reflection coefficient.
-    pub reflection: Vec<f64>,
-    /// [`MaterialColumns::OWN`], [`MaterialColumns::UNLIT`] and [`MaterialColumns::TEXTURED`].
-    pub flags: Vec<u32>,
-    /// Texture slot ([`MaterialColumns::NO_TEXTURE`] for a constant colour).
-    pub texture: Vec<u32>,
-    /// Constant colour, by channel.
-    pub color: [Vec<f64>; 3],
-}
-
-impl MaterialColumns {
-    /// The surface shows its own colour (`reflection < 1`).
-    pub const OWN: u32 = 1;
-    /// Unlit: lighting 1.
-    pub const UNLIT: u32 = 2;
-    /// The colour is a texture's.
-    pub const TEXTURED: u32 = 4;
-    /// `texture` of constant-colour materials.
-    pub const NO_TEXTURE: u32 = u32::MAX;
-
-    /// The columns of `materials`.
-    #[must_use]
-    pub fn new(materials: &[Material]) -> Self {
-        let mut c = Self::default();
-        let unused = [Material::default()];
-        let rows = if materials.is_empty() {
-            &unused[..]
-        } else {
-            materials
-        };
-        for m in rows {
-            c.reflection.push(m.surface.reflection);
-            let mut f = 0;
-            if m.surface.reflection < 1.0 {
-                f |= Self::OWN;
-            }
-            if m.surface.unlit {
-                f |= Self::UNLIT;
-            }
-            if m.texture.is_some() {
-                f |= Self::TEXTURED;
-            }
-            c.flags.push(f);
-            c.texture.push(m.texture.unwrap_or(Self::NO_TEXTURE));
-            for (i, col) in c.color.iter_mut().enumerate() {
-                col.push(m.color[i]);
-            }
-        }
-        c
-    }
-
-    /// Rows (at least one).
-    #[must_use]
-    pub fn len(&self) -> usize {
-        self.flags.len()
-    }
-
-    /// Never: see the type's docs.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.flags.is_empty()
-    }
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Self {
-            surface: Surface::default(),
-            texture: None,
-            color: Rgb::ONE,
-        }
-    }
-}
-
-/// Objects, materials, shape tables and textures in flat arrays.
+/// Objects, shape tables and textures in flat arrays.
 ///
 /// Object ids are dense indices of entities in creation order, which for loaded scenes is file
 /// order: the closest-hit rule "first object wins ties" uses them.
@@ -109,8 +19,6 @@ pub struct SceneTables {
     pub textures: Vec<Box<dyn Texture>>,
     /// Texture slot of each textured entity; a constant colour instead when the texture is one.
     pub texture_of: HashMap<Entity, TextureBinding>,
-    /// One per object, filled by the link stage.
-    pub materials: Vec<Material>,
 }
 
 /// What a texture plugin bound to an entity.
@@ -202,10 +110,7 @@ where
     C: hecs::Component + Clone,
     S: raystage_core::Shape,
 {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| crate::StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     let mut table = raystage_core::ShapeTable::<S>::new(kind);
     for (e, component) in tables.entities_with::<C>(cx.world) {
         let shape = prepare(&component).map_err(crate::StageError::new)?;

@@ -13,9 +13,9 @@ use raystage_core::validate::{check_color, check_positive};
 use raystage_core::{Rgb, SurfaceHit, Texture, Validate};
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
-    TEXTURE_LOOKUP,
+    EngineBuilder, Phase, Plugin, SceneTables, Stage, StageContext, StageError, TEXTURE_LOOKUP,
 };
+use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Horizontal stripes: `color` and `color2` alternate every `width` units of height (world z).
@@ -59,24 +59,21 @@ impl Texture for Stripes {
 /// Registers `Stripes` and its `gather-stripes` stage.
 struct StripesPlugin;
 
-impl Plugin for StripesPlugin {
+impl Plugin<Render> for StripesPlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Stripes>("Stripes", &[TEXTURE_LOOKUP]);
         b.add_stage(
             Stage::world("gather-stripes", Phase::Extract, gather)
                 .about("bind Stripes textures to their objects")
-                .needs(Need::entities::<Stripes>("Stripes"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["texture:stripes"]),
+                .needs::<With<Stripes>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     for (entity, stripes) in tables.entities_with::<Stripes>(cx.world) {
         let slot = tables.add_texture(Box::new(stripes));
         tables.texture_of.insert(entity, TextureBinding::Slot(slot));

@@ -1,13 +1,15 @@
-//! The default plugin set: every built-in shape and texture.
+//! The default plugin set: the core stages, every built-in shape and texture.
 
+use raystage_engine::Render;
 use raystage_engine::{Engine, EngineBuilder, Plugin};
 
 /// Adds every built-in shape and texture plugin.
 pub struct DefaultPlugins;
 
-impl Plugin for DefaultPlugins {
+impl Plugin<Render> for DefaultPlugins {
     fn build(&self, b: &mut EngineBuilder) {
-        b.add_plugin_mut(&raystage_shapes::SpherePlugin)
+        b.add_plugin_mut(&raystage_engine::stages::CorePlugin)
+            .add_plugin_mut(&raystage_shapes::SpherePlugin)
             .add_plugin_mut(&raystage_shapes::PlanePlugin)
             .add_plugin_mut(&raystage_shapes::TrianglePlugin)
             .add_plugin_mut(&raystage_shapes::PolygonPlugin)
@@ -17,6 +19,10 @@ impl Plugin for DefaultPlugins {
             .add_plugin_mut(&raystage_textures::ImagePlugin);
         b.add_plugin_mut(&raystage_torus::TorusPlugin);
         b.add_plugin_mut(&raystage_marble::MarblePlugin);
+        // Integrators after the shapes and textures: scene files list an entity's
+        // components in registration order (shape, texture, then surface).
+        b.add_plugin_mut(&raystage_legacy_shading::LegacyShadingPlugin)
+            .add_plugin_mut(&raystage_normals::NormalsPlugin);
     }
 }
 

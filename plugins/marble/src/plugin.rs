@@ -2,9 +2,9 @@
 
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
-    TEXTURE_LOOKUP,
+    EngineBuilder, Phase, Plugin, SceneTables, Stage, StageContext, StageError, TEXTURE_LOOKUP,
 };
+use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 
 use crate::{Marble, MarbleTexture};
 
@@ -17,7 +17,7 @@ use crate::{Marble, MarbleTexture};
 /// ```
 pub struct MarblePlugin;
 
-impl Plugin for MarblePlugin {
+impl Plugin<Render> for MarblePlugin {
     fn build(&self, b: &mut EngineBuilder) {
         // Tagged: evaluated per hit (not a constant colour), which the plan reports.
         b.register_tagged_component::<Marble>("Marble", &[TEXTURE_LOOKUP]);
@@ -25,19 +25,16 @@ impl Plugin for MarblePlugin {
             Stage::world("gather-marble", Phase::Extract, gather)
                 .about("bind Marble textures to their objects")
                 // Skipped (and said so by `raystage plan`) when no entity has a Marble.
-                .needs(Need::entities::<Marble>("Marble"))
+                .needs::<With<Marble>>()
                 // Texture slots live in the scene tables that `index-objects` creates.
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["texture:marble"]),
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     for (e, m) in tables.entities_with::<Marble>(cx.world) {
         // The noise table is built here, once per entity, not per hit.
         let slot = tables.add_texture(Box::new(MarbleTexture::new(m)));

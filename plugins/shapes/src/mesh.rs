@@ -12,9 +12,10 @@ use raystage_core::{
     Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, ShapeTable, SurfaceHit, UvKind, Validate,
 };
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, SceneSource, SceneTables, Stage,
-    StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, SceneSource, SceneTables, Stage, StageContext,
+    StageError,
 };
+use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 use glam::{DAffine3, DMat3, Vec3};
@@ -378,19 +379,23 @@ pub struct MeshStats {
     pub meshes: Vec<(PathBuf, usize, BvhStats, f64)>,
 }
 
+impl raystage_engine::Resource for MeshStats {}
+
 /// Registers `Mesh` and the `gather-meshes` stage.
 pub struct MeshPlugin;
 
-impl Plugin for MeshPlugin {
+impl Plugin<Render> for MeshPlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Mesh>("Mesh", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-meshes", Phase::Extract, gather)
                 .about("load each OBJ once, build its BVH (bottom level), place instances")
-                .needs(Need::entities::<Mesh>("Mesh"))
-                .needs(Need::Resource("scene-tables"))
+                .needs::<With<Mesh>>()
+                .needs::<SceneTables>()
                 .dump(dump)
-                .writes(&["shape-table:mesh", "mesh-bvh"]),
+                .reads::<SceneSource>()
+                .writes::<SceneTables>()
+                .writes::<MeshStats>(),
         );
     }
 }
@@ -450,10 +455,7 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
         .get::<SceneSource>()
         .cloned()
         .unwrap_or_default();
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     let mut cache: HashMap<PathBuf, Arc<MeshData>> = HashMap::new();
     let mut table = ShapeTable::<MeshInstance>::new("mesh");
     let mut stats = MeshStats::default();

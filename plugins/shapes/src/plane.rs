@@ -6,7 +6,8 @@ use raystage_core::{
     BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
     ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
 };
-use raystage_engine::{EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError};
+use raystage_engine::{EngineBuilder, Phase, Plugin, Stage, StageContext, StageError};
+use raystage_engine::{RegisterComponents as _, Render, SceneTables, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Infinite plane component: a point on it and its normal (normalised when used; the
@@ -314,15 +315,15 @@ fn plane_packet_hits_lanes(pl: &PlaneShape, p: &RayPacket, t_max: f64, out: &mut
 /// Registers `Plane` and the `gather-planes` stage.
 pub struct PlanePlugin;
 
-impl Plugin for PlanePlugin {
+impl Plugin<Render> for PlanePlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_component::<Plane>("Plane");
         b.add_stage(
             Stage::world("gather-planes", Phase::Extract, gather)
                 .about("copy Plane components into a flat plane table (kept outside the BVH)")
-                .needs(Need::entities::<Plane>("Plane"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["shape-table:plane"]),
+                .needs::<With<Plane>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }

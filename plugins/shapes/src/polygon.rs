@@ -16,8 +16,9 @@ use crate::plane::PlaneShape;
 use raystage_core::validate::check_point;
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, Validate};
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, Stage, StageContext, StageError,
 };
+use raystage_engine::{RegisterComponents as _, Render, SceneTables, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Largest distance of a vertex from the polygon's plane, relative to the polygon's size
@@ -200,15 +201,15 @@ impl Shape for PolygonShape {
 /// Registers `Polygon` and the `gather-polygons` stage.
 pub struct PolygonPlugin;
 
-impl Plugin for PolygonPlugin {
+impl Plugin<Render> for PolygonPlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Polygon>("Polygon", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-polygons", Phase::Extract, gather)
                 .about("copy Polygon components into a flat polygon table")
-                .needs(Need::entities::<Polygon>("Polygon"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["shape-table:polygon"]),
+                .needs::<With<Polygon>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }

@@ -9,8 +9,9 @@ use raystage_core::{
 };
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, Stage, StageContext, StageError,
 };
+use raystage_engine::{RegisterComponents as _, Render, SceneTables, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Sphere component. Normals point outward, also seen from inside.
@@ -530,15 +531,15 @@ pub fn spherical_uv(n: DVec3) -> DVec2 {
 /// Registers `Sphere` and the `gather-spheres` stage.
 pub struct SpherePlugin;
 
-impl Plugin for SpherePlugin {
+impl Plugin<Render> for SpherePlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Sphere>("Sphere", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-spheres", Phase::Extract, gather)
                 .about("copy Sphere components into a flat sphere table")
-                .needs(Need::entities::<Sphere>("Sphere"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["shape-table:sphere"]),
+                .needs::<With<Sphere>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }

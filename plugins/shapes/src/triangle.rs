@@ -6,8 +6,9 @@ use raystage_core::float::{difference_of_products, gamma};
 use raystage_core::validate::check_point;
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, Stage, StageContext, StageError,
 };
+use raystage_engine::{RegisterComponents as _, Render, SceneTables, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Triangle component: three vertices and optional per-vertex texture coordinates.
@@ -263,15 +264,15 @@ impl Shape for TriangleShape {
 /// Registers `Triangle` and the `gather-triangles` stage.
 pub struct TrianglePlugin;
 
-impl Plugin for TrianglePlugin {
+impl Plugin<Render> for TrianglePlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Triangle>("Triangle", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-triangles", Phase::Extract, gather)
                 .about("copy Triangle components into a flat triangle table")
-                .needs(Need::entities::<Triangle>("Triangle"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["shape-table:triangle"]),
+                .needs::<With<Triangle>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }

@@ -6,9 +6,9 @@ use raystage_core::{
 };
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
-    TEXTURE_LOOKUP,
+    EngineBuilder, Phase, Plugin, SceneTables, Stage, StageContext, StageError, TEXTURE_LOOKUP,
 };
+use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Checker texture component: `color` where the legacy parity rule flips, `color2` elsewhere.
@@ -230,24 +230,21 @@ fn checker_lanes(c: &Checker, s: &SurfaceLanes, lanes: &LaneMask, out: &mut Lane
 /// Registers `Checker` and the `gather-checker` stage.
 pub struct CheckerPlugin;
 
-impl Plugin for CheckerPlugin {
+impl Plugin<Render> for CheckerPlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Checker>("Checker", &[TEXTURE_LOOKUP]);
         b.add_stage(
             Stage::world("gather-checker", Phase::Extract, gather)
                 .about("bind Checker textures to their objects")
-                .needs(Need::entities::<Checker>("Checker"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["texture:checker"]),
+                .needs::<With<Checker>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     for (e, c) in tables.entities_with::<Checker>(cx.world) {
         let slot = tables.add_texture(Box::new(c));
         tables.texture_of.insert(e, TextureBinding::Slot(slot));

@@ -14,9 +14,10 @@ use raystage_core::validate::check_positive;
 use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneSource, SceneTables, Stage, StageContext, StageError,
+    EngineBuilder, Phase, Plugin, SceneSource, SceneTables, Stage, StageContext, StageError,
     TEXTURE_LOOKUP,
 };
+use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Image texture component: a file (relative to the scene file's directory, then to the
@@ -140,15 +141,16 @@ impl ImageCache {
 /// Registers `Image` and the `gather-images` stage.
 pub struct ImagePlugin;
 
-impl Plugin for ImagePlugin {
+impl Plugin<Render> for ImagePlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Image>("Image", &[TEXTURE_LOOKUP]);
         b.add_stage(
             Stage::world("gather-images", Phase::Extract, gather)
                 .about("decode Image files (each once) and bind them to their objects")
-                .needs(Need::entities::<Image>("Image"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["texture:image"]),
+                .needs::<With<Image>>()
+                .needs::<SceneTables>()
+                .reads::<SceneSource>()
+                .writes::<SceneTables>(),
         );
     }
 }
@@ -159,10 +161,7 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
         .get::<SceneSource>()
         .cloned()
         .unwrap_or_default();
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     let mut cache = ImageCache::default();
     for (e, img) in tables.entities_with::<Image>(cx.world) {
         img.validate().map_err(StageError::new)?;

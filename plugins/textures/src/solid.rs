@@ -3,9 +3,8 @@
 use raystage_core::validate::check_color;
 use raystage_core::{Rgb, Validate};
 use raystage_engine::tables::TextureBinding;
-use raystage_engine::{
-    EngineBuilder, Need, Phase, Plugin, SceneTables, Stage, StageContext, StageError,
-};
+use raystage_engine::{EngineBuilder, Phase, Plugin, SceneTables, Stage, StageContext, StageError};
+use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Solid colour texture component.
@@ -29,24 +28,21 @@ impl Validate for Solid {
 /// Registers `Solid` and the `gather-solid` stage.
 pub struct SolidPlugin;
 
-impl Plugin for SolidPlugin {
+impl Plugin<Render> for SolidPlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_component::<Solid>("Solid");
         b.add_stage(
             Stage::world("gather-solid", Phase::Extract, gather)
                 .about("bind Solid colours to their objects (folded into materials)")
-                .needs(Need::entities::<Solid>("Solid"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["texture:solid"]),
+                .needs::<With<Solid>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }
 
 fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let tables = cx
-        .resources
-        .get_mut::<SceneTables>()
-        .ok_or_else(|| StageError::new("index-objects did not run"))?;
+    let tables = cx.resources.need_mut::<SceneTables>();
     for (e, s) in tables.entities_with::<Solid>(cx.world) {
         tables
             .texture_of

@@ -2,8 +2,9 @@
 
 use raystage_engine::tables::gather_shapes;
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, Stage, StageContext, StageError,
 };
+use raystage_engine::{RegisterComponents as _, Render, SceneTables, StageExt as _, With};
 
 use crate::Torus;
 
@@ -16,7 +17,7 @@ use crate::Torus;
 /// ```
 pub struct TorusPlugin;
 
-impl Plugin for TorusPlugin {
+impl Plugin<Render> for TorusPlugin {
     fn build(&self, b: &mut EngineBuilder) {
         // Tagged: tori have bounds, so they count towards (and go into) the top-level BVH.
         b.register_tagged_component::<Torus>("Torus", &[BOUNDED_SHAPE]);
@@ -24,10 +25,10 @@ impl Plugin for TorusPlugin {
             Stage::world("gather-tori", Phase::Extract, gather)
                 .about("copy Torus components into a flat torus table")
                 // Skipped (and said so by `raystage plan`) when the scene has no torus.
-                .needs(Need::entities::<Torus>("Torus"))
+                .needs::<With<Torus>>()
                 // Object ids come from `index-objects`.
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["shape-table:torus"]),
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }

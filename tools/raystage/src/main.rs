@@ -167,14 +167,16 @@ fn run(cli: Cli) -> Result<()> {
         Command::Stages => {
             let e = engine();
             for s in e.stages() {
-                let needs: Vec<String> = s.needs.iter().map(|n| n.describe()).collect();
+                let needs: Vec<String> = s.needs.iter().map(ToString::to_string).collect();
+                let mut writes: Vec<String> = s.writes.iter().map(ToString::to_string).collect();
+                writes.extend(s.reads.iter().map(|r| format!("(reads {r})")));
                 println!(
                     "{:<10} {:<22} plugin {:<14} needs [{}] writes [{}]\n{:<33}{}",
                     s.phase.name(),
                     s.name,
                     s.plugin,
                     needs.join(", "),
-                    s.writes.join(", "),
+                    writes.join(", "),
                     "",
                     s.about
                 );

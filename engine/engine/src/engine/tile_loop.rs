@@ -12,13 +12,14 @@ use super::Engine;
 use crate::error_estimate::{PixelAccumulator, ReplicateSums};
 use crate::frame::{CaptureBuffers, FrameCapture, TILE_HEIGHT, TILE_WIDTH};
 use crate::stage::TileFn;
-use crate::{Counters, Film, FrameContext, RowSink, Tile};
+use crate::{Counters, Film, FrameContext, PixelColors, RowSink, SampleRadiance, Tile};
 use raystage_core::Rgb;
 
 impl Engine {
     pub(super) fn run_tiles(
         &self,
         tile_stages: &[(usize, TileFn)],
+        set: raystage_core::SampleSet,
         film_from: Option<FilmSource>,
         estimate: bool,
         sink: Option<&mut dyn RowSink>,
@@ -33,13 +34,20 @@ impl Engine {
         let (w, h) = (self.settings.width, self.settings.height);
         let spp = self.settings.samples_per_pixel();
         let modes = self.modes;
-        let frame = FrameContext {
-            settings: &self.settings,
-            resources: &self.resources,
-            spp,
-            modes,
-        };
-        let set = crate::stages::camera::sample_set(&frame);
+        // One context per stage: each sees the resources through its own declarations.
+        let frames: Vec<FrameContext<'_>> = tile_stages
+            .iter()
+            .map(|&(i, _)| FrameContext {
+                settings: &self.settings,
+                resources: raystage_pipeline::SharedResources::new(
+                    &self.resources,
+                    &self.accesses[i],
+                ),
+                spp,
+                samples: set,
+                modes,
+            })
+            .collect();
         let mut film = Film::new(w, h);
         let rows = band_rows(h);
         let band_count = rows.len();
@@ -72,14 +80,17 @@ impl Engine {
                 tile.reset(x0, y0, tw, th);
                 for (k, (_, f)) in tile_stages.iter().enumerate() {
                     let t = Instant::now();
-                    f(&frame, tile);
+                    f(&frames[k], tile);
                     times[k] += t.elapsed();
                 }
-                let src = match film_from {
-                    Some(FilmSource::Pixels) => &tile.pixels,
-                    Some(FilmSource::Samples) => &tile.samples,
-                    None => &tile.pixels,
-                };
+                let src: &[Rgb] = match film_from {
+                    Some(FilmSource::Pixels) => tile.buffers.get::<PixelColors>().map(|p| &p.0[..]),
+                    Some(FilmSource::Samples) => {
+                        tile.buffers.get::<SampleRadiance>().map(|s| &s.samples[..])
+                    }
+                    None => None,
+                }
+                .unwrap_or_default();
                 let at = |i: usize| {
                     let (x, y) = tile.pixel_xy(i);
                     ((y - y0) * w + x) as usize
@@ -188,9 +199,7 @@ impl Engine {
             })
             .collect();
         drop(parts);
-        let shaded = tile_stages
-            .iter()
-            .any(|(i, _)| self.stages[*i].writes.contains(&"sample-radiance"));
+        let shaded = self.tiles_write::<SampleRadiance>(tile_stages);
         let stats = (shaded && estimate).then(|| crate::error_estimate::PixelStats {
             width: w,
             height: h,

@@ -1,7 +1,7 @@
 //! `build-bvh`: the top-level BVH over bounded objects (spheres, polygons, mesh instances...).
 
 use crate::stage::BOUNDED_SHAPE;
-use crate::{Need, Phase, SceneGeometry, Stage, StageContext, StageError};
+use crate::{Phase, SceneGeometry, Stage, StageContext, StageError, StageExt, TopLevelSummary};
 
 /// Below this many bounded primitives a linear scan beats BVH traversal (measured in
 /// BENCHMARKS.md), so the stage is skipped.
@@ -12,21 +12,19 @@ pub const MIN_PRIMITIVES: usize = 6;
 pub fn stage() -> Stage {
     Stage::world("build-bvh", Phase::Accelerate, run)
         .about("top-level SAH BVH over bounded primitives; planes stay outside")
-        .needs(Need::Resource("scene-geometry"))
-        .needs(Need::Tagged {
-            tag: BOUNDED_SHAPE,
-            min: MIN_PRIMITIVES,
-            why: "a linear scan is faster than a BVH",
-        })
+        .needs::<SceneGeometry>()
+        .needs_tagged(
+            BOUNDED_SHAPE,
+            MIN_PRIMITIVES,
+            "a linear scan is faster than a BVH",
+        )
         .dump(crate::dump::dump_top_level)
-        .writes(&["top-level-bvh"])
+        .writes::<SceneGeometry>()
+        .writes::<TopLevelSummary>()
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let geometry = cx
-        .resources
-        .get_mut::<SceneGeometry>()
-        .ok_or_else(|| StageError::new("link did not run"))?;
+    let geometry = cx.resources.need_mut::<SceneGeometry>();
     let summary = geometry.build_top_level();
     cx.resources.insert(summary);
     Ok(())

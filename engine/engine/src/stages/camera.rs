@@ -1,17 +1,27 @@
 //! `extract-camera` and `camera-rays`.
 
 use raystage_core::sampler::PixelSampler;
-use raystage_core::{Camera, CameraBasis, LANES, RayBundle, SampleMethod, SampleSet};
+use raystage_core::{Camera, CameraBasis, LANES, RayBundle, SampleMethod};
 
-use crate::{FrameContext, Need, Phase, SceneTables, Stage, StageContext, StageError, Tile};
+use crate::{
+    Buffer, CameraRays, FrameContext, Phase, Resource, SceneTables, Stage, StageContext,
+    StageError, StageExt, Tile, With,
+};
+
+/// The camera's image-plane frame (`extract-camera`), for making camera rays.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraView(pub CameraBasis);
+
+impl Resource for CameraView {}
 
 /// The `extract-camera` stage.
 #[must_use]
 pub fn extract_stage() -> Stage {
     Stage::world("extract-camera", Phase::Extract, extract)
         .about("the camera's image-plane frame")
-        .needs(Need::entities::<Camera>("Camera"))
-        .writes(&["camera"])
+        .needs::<With<Camera>>()
+        .reads::<SceneTables>()
+        .writes::<CameraView>()
 }
 
 fn extract(cx: &mut StageContext<'_>) -> Result<(), StageError> {
@@ -38,7 +48,7 @@ fn extract(cx: &mut StageContext<'_>) -> Result<(), StageError> {
     let basis = cams[0]
         .try_basis(cx.settings.width, cx.settings.height)
         .map_err(|e| StageError::new(e.to_string()))?;
-    cx.resources.insert(basis);
+    cx.resources.insert(CameraView(basis));
     Ok(())
 }
 
@@ -47,25 +57,8 @@ fn extract(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 pub fn rays_stage() -> Stage {
     Stage::tile("camera-rays", Phase::Generate, rays)
         .about("one camera ray per sample: uniform N x N grid or random positions")
-        .needs(Need::Resource("camera"))
-        .writes(&["camera-rays"])
-}
-
-/// The samples this run takes: the engine's [`SampleSet`] resource (a progressive pass), else
-/// all `spp` samples from index 0 with the scene's sampler.
-#[must_use]
-pub fn sample_set(frame: &FrameContext<'_>) -> SampleSet {
-    frame
-        .resources
-        .get::<SampleSet>()
-        .copied()
-        .unwrap_or(SampleSet {
-            kind: frame.settings.sampler,
-            seed: frame.settings.seed,
-            first: 0,
-            count: frame.spp,
-            randomisation: frame.settings.randomisation,
-        })
+        .needs::<CameraView>()
+        .writes::<Buffer<CameraRays>>()
 }
 
 raystage_core::simd_dispatch!(
@@ -76,22 +69,20 @@ raystage_core::simd_dispatch!(
 
 #[inline(always)]
 fn tile_rays(frame: &FrameContext<'_>, tile: &mut Tile) {
-    let basis = frame
-        .resources
-        .get::<CameraBasis>()
-        .expect("planned after extract-camera");
+    let basis = &frame.resources.need::<CameraView>().0;
     let n = frame.settings.supersample.max(1);
     let inv = 1.0 / f64::from(n);
-    let set = sample_set(frame);
+    let set = frame.samples;
     let spp = frame.spp as usize;
     let total = tile.sample_count();
-    tile.rays
+    let mut rays = tile.buffers.take::<CameraRays>();
+    rays.0
         .set_len(total.div_ceil(LANES), || RayBundle::new(basis.eye, 0));
     let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
     let (mut px, mut py) = ([0.0; LANES], [0.0; LANES]);
     let mut local = [0u32; LANES];
     let mut pixels = [set.pixel(0); LANES];
-    for b in 0..tile.rays.len() {
+    for b in 0..rays.0.len() {
         let k0 = b * LANES;
         let m = (total - k0).min(LANES);
         let (i0, s0) = (k0 / spp, k0 % spp);
@@ -139,10 +130,11 @@ fn tile_rays(frame: &FrameContext<'_>, tile: &mut Tile) {
         }
         // Written straight into the tile's bundle (a copy from a local array cost a tenth
         // of the stage). Lanes from `m` on hold finite filler.
-        let bundle = &mut tile.rays[b];
+        let bundle = &mut rays.0[b];
         bundle.reset(basis.eye, m);
         bundle_rays(basis, &px, &py, &u, &v, bundle);
     }
+    tile.buffers.put(rays);
     tile.counters.camera_rays += total as u64;
 }
 

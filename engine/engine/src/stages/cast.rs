@@ -2,17 +2,20 @@
 
 use raystage_core::{BundleHits, LANES, LaneHits, RayBundle};
 
-use crate::{FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, TableCull, Tile};
+use crate::{
+    Buffer, CameraRays, FrameContext, Phase, PrimaryHits, SceneGeometry, SceneHit, Stage, StageExt,
+    TableCull, Tile,
+};
 
 /// The stage.
 #[must_use]
 pub fn stage() -> Stage {
     Stage::tile("cast", Phase::Cast, run)
         .about("closest hit of each camera ray")
-        .needs(Need::Resource("camera-rays"))
-        .needs(Need::Resource("scene-geometry"))
+        .needs::<Buffer<CameraRays>>()
+        .needs::<SceneGeometry>()
         .dump(crate::dump::dump_cast)
-        .writes(&["primary-hits"])
+        .writes::<Buffer<PrimaryHits>>()
 }
 
 /// The tables that every camera ray of the tile misses, from the cone of their directions
@@ -25,14 +28,17 @@ fn tile_cull(geometry: &SceneGeometry, rays: &[RayBundle]) -> TableCull {
 }
 
 fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
-    let geometry = frame
-        .resources
-        .get::<SceneGeometry>()
-        .expect("planned after link");
-    tile.hits.set_len(tile.rays.len(), BundleHits::default);
+    let geometry = frame.resources.need::<SceneGeometry>();
+    let mut hits = tile.buffers.take::<PrimaryHits>();
+    let rays = &tile
+        .buffers
+        .get::<CameraRays>()
+        .expect("planned after camera-rays")
+        .0;
+    hits.0.set_len(rays.len(), BundleHits::default);
     if frame.modes.detailed_stats {
         let mut cost = raystage_core::TraversalCost::default();
-        for (bundle, hits) in tile.rays.iter().zip(tile.hits.iter_mut()) {
+        for (bundle, hits) in rays.iter().zip(hits.0.iter_mut()) {
             hits.found = [false; LANES];
             for l in 0..bundle.len() {
                 let h = geometry.closest_counted(&bundle.ray(l), f64::INFINITY, &mut cost);
@@ -44,11 +50,12 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     } else {
         // A pixel's samples (one origin: the eye) go as bundles, their hits written in place.
         let mut scratch = LaneHits::default();
-        let cull = tile_cull(geometry, &tile.rays);
-        for (bundle, hits) in tile.rays.iter().zip(tile.hits.iter_mut()) {
+        let cull = tile_cull(geometry, rays);
+        for (bundle, hits) in rays.iter().zip(hits.0.iter_mut()) {
             geometry.closest_bundle_culled(bundle, f64::INFINITY, cull, hits, &mut scratch);
         }
     }
+    tile.buffers.put(hits);
     let pixels = tile.pixel_count();
     if let Some(mut c) = tile.capture.take() {
         // The first sample of each pixel stands for the pixel in the debug images.

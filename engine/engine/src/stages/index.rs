@@ -1,13 +1,13 @@
 //! `index-objects`: dense object ids in file order.
 
-use crate::{Phase, SceneTables, Stage, StageContext, StageError};
+use crate::{Phase, SceneTables, Stage, StageContext, StageError, StageExt};
 
 /// The stage.
 #[must_use]
 pub fn stage() -> Stage {
     Stage::world("index-objects", Phase::Extract, run)
         .about("give every entity a dense object id in file order")
-        .writes(&["scene-tables"])
+        .writes::<SceneTables>()
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {

@@ -2,16 +2,24 @@
 
 use raystage_core::{RenderSettings, Rgb};
 
+use crate::output::Quantized;
 use crate::output::{RowDither, quantize_dither};
-use crate::{Film, Need, Phase, Resources, RowSink, Stage, StageContext, StageError};
+use crate::{
+    Buffer, Film, Phase, PixelColors, Resources, RowSink, SampleRadiance, Slot, Stage,
+    StageContext, StageError, StageExt,
+};
 
 /// The stage.
 #[must_use]
 pub fn stage() -> Stage {
     Stage::world("quantize", Phase::Output, run)
         .about("quantise to D levels with Floyd-Steinberg dithering")
-        .needs(Need::AnyResource(&["pixel-colors", "sample-radiance"]))
-        .writes(&["quantized"])
+        .needs_any(&[
+            Slot::of::<Buffer<PixelColors>>(),
+            Slot::of::<Buffer<SampleRadiance>>(),
+        ])
+        .reads::<Film>()
+        .writes::<Quantized>()
         .streams(sink)
 }
 

@@ -2,24 +2,23 @@
 
 use raystage_core::Rgb;
 
-use crate::{FrameContext, Need, Phase, Stage, Tile};
+use crate::{Buffer, FrameContext, Phase, PixelColors, SampleRadiance, Stage, StageExt, Tile};
 
 /// The stage.
 #[must_use]
 pub fn stage() -> Stage {
     Stage::tile("reduce-supersamples", Phase::Resolve, run)
         .about("mean of each pixel's samples (NaN/inf samples dropped and counted)")
-        .needs(Need::Resource("sample-radiance"))
-        .needs(Need::Condition {
-            what: "more than one sample per pixel",
-            check: |p| match p.settings.samples_per_pixel() {
+        .needs::<Buffer<SampleRadiance>>()
+        .run_if("more than one sample per pixel", |p| {
+            match p.settings.samples_per_pixel() {
                 1 if p.force_all => Ok("1 sample per pixel: forced on".into()),
                 1 => Err("1 sample per pixel: the samples are the pixels".into()),
                 n => Ok(format!("{n} samples per pixel")),
-            },
+            }
         })
         .dump(crate::dump::dump_reduce)
-        .writes(&["pixel-colors"])
+        .writes::<Buffer<PixelColors>>()
 }
 
 raystage_core::simd_dispatch!(
@@ -31,24 +30,32 @@ raystage_core::simd_dispatch!(
 #[inline(always)]
 fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
     let spp = frame.spp as usize;
+    let mut out = tile.buffers.take::<PixelColors>();
+    let shaded = tile
+        .buffers
+        .get::<SampleRadiance>()
+        .expect("planned after shading");
     if tile.capture.is_none() {
-        return means(tile, spp);
+        means(shaded, &mut out.0, tile.pixel_count(), spp);
+        tile.buffers.put(out);
+        return;
     }
+    let (samples, valid) = (&shaded.samples, &shaded.valid);
     for i in 0..tile.pixel_count() {
         let (mut sum, mut n) = (Rgb::ZERO, 0u32);
         for s in i * spp..(i + 1) * spp {
-            if tile.valid[s] {
-                sum += tile.samples[s];
+            if valid[s] {
+                sum += samples[s];
                 n += 1;
             }
         }
         let mean = mean_of(sum, n);
-        tile.pixels.push(mean);
+        out.0.push(mean);
         if let Some(c) = &mut tile.capture {
             let mut var = Rgb::ZERO;
             for s in i * spp..(i + 1) * spp {
-                if tile.valid[s] {
-                    let d = tile.samples[s] - mean;
+                if valid[s] {
+                    let d = samples[s] - mean;
                     var += d * d;
                 }
             }
@@ -66,18 +73,9 @@ fn run_lanes(frame: &FrameContext<'_>, tile: &mut Tile) {
 /// colour is `+0` (shade writes it so) and adding `+0` changes no sum (one that starts at
 /// `+0` is never `-0`): every sample is added, without a branch, and only the finite ones
 /// counted.
-fn means(tile: &mut Tile, spp: usize) {
-    debug_assert_eq!(
-        tile.samples.len(),
-        tile.pixel_count() * spp,
-        "every sample shaded"
-    );
-    let Tile {
-        samples,
-        valid,
-        pixels,
-        ..
-    } = tile;
+fn means(shaded: &SampleRadiance, pixels: &mut Vec<Rgb>, count: usize, spp: usize) {
+    let SampleRadiance { samples, valid } = shaded;
+    debug_assert_eq!(samples.len(), count * spp, "every sample shaded");
     for (s, ok) in samples.chunks_exact(spp).zip(valid.chunks_exact(spp)) {
         let mut sum = Rgb::ZERO;
         let mut n = 0u32;

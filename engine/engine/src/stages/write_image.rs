@@ -4,22 +4,19 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::output::{ImageFormat, Quantized, encode_pfm, encode_png, write_atomic_with, write_ppm};
-use crate::{Film, Need, Phase, Stage, StageContext, StageError};
+use crate::{Film, Phase, Stage, StageContext, StageError, StageExt};
 
 /// The stage.
 #[must_use]
 pub fn stage() -> Stage {
     Stage::world("write-image", Phase::Output, run)
         .about("write PPM (P6), PNG or PFM by the output's extension")
-        .needs(Need::Resource("quantized"))
-        .needs(Need::Condition {
-            what: "an output file",
-            check: |p| match &p.settings.output {
-                Some(o) => Ok(format!("to {o}")),
-                None => Err("no output file set".into()),
-            },
+        .needs::<Quantized>()
+        .run_if("an output file", |p| match &p.settings.output {
+            Some(o) => Ok(format!("to {o}")),
+            None => Err("no output file set".into()),
         })
-        .writes(&["image-file"])
+        .reads::<Film>()
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {

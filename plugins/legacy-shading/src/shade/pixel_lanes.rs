@@ -15,7 +15,7 @@ use super::level_lanes::{
     shadow_rays,
 };
 use super::{LazySampler, RAY_BUDGET, SHADOW_T_MAX, SampleCursor, SampleOut, SampleState, Shader};
-use crate::{Counters, TableCull};
+use raystage_engine::{Counters, TableCull};
 
 /// Deepest recursion whose bounces go level by level in lanes (each level keeps its colours
 /// and weights until the sample is put together); deeper scenes bounce sample by sample.
@@ -55,6 +55,17 @@ pub(crate) struct LaneScratch {
     primary_obj: [u32; LANES],
     primary_light: Lanes3,
     primary_dirs: Lanes3,
+}
+
+impl Default for LaneScratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+// The scratch is overwritten per tile (`set_tile`): nothing to clear between tiles.
+impl raystage_pipeline::ItemBuffer for LaneScratch {
+    fn clear(&mut self) {}
 }
 
 impl LaneScratch {

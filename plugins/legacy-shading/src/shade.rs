@@ -25,21 +25,28 @@ pub(crate) use pixel_lanes::LaneScratch;
 use raystage_core::LANES;
 use sample_out::{SampleCursor, SampleOut};
 
-use super::lights::Lights;
-use super::link::Shading;
-use crate::stage::PlanInput;
-use crate::tables::Material;
-use crate::{Counters, FrameContext, Need, Phase, SceneGeometry, SceneHit, Stage, Tile};
+use crate::lights::Lights;
+use crate::materials::Material;
+use crate::materials::Shading;
+use raystage_engine::PlanInput;
+use raystage_engine::{
+    Buffer, CameraRays, Counters, FrameContext, Phase, PrimaryHits, SampleRadiance, SceneGeometry,
+    SceneHit, Stage, StageExt, Tile, integrator_is,
+};
 
 /// The stage.
 #[must_use]
 pub fn stage() -> Stage {
     Stage::tile("shade", Phase::Shade, run)
         .about("legacy shading: sky, Lambert with shadows, reflection, refraction, occlusion")
-        .needs(Need::Resource("primary-hits"))
-        .needs(Need::Resource("materials"))
-        .dump(crate::dump::dump_shade)
-        .writes(&["sample-radiance"])
+        .requires(integrator_is(crate::NAME))
+        .needs::<Buffer<PrimaryHits>>()
+        .needs::<Shading>()
+        .needs::<SceneGeometry>()
+        .reads::<Lights>()
+        .dump(raystage_engine::dump::dump_shade)
+        .writes::<Buffer<SampleRadiance>>()
+        .writes::<Buffer<LaneScratch>>()
         .details(details)
 }
 
@@ -144,8 +151,8 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
         ),
         {
             let (n, names) = p
-                .registry
-                .count_tagged(p.world, crate::stage::TEXTURE_LOOKUP);
+                .components
+                .count_tagged(p.world, raystage_engine::TEXTURE_LOOKUP);
             if n == 0 {
                 "textures: off (every colour is constant: no texture lookups)".to_string()
             } else {
@@ -157,8 +164,8 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
 
 fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let r = frame.resources;
-    let geometry = r.get::<SceneGeometry>().expect("planned after link");
-    let shading = r.get::<Shading>().expect("planned after link");
+    let geometry = r.need::<SceneGeometry>();
+    let shading = r.need::<Shading>();
     let lights = r.get::<Lights>().map_or(&[][..], |l| &l.0);
     let surfaces: Vec<Surface> = shading.materials.iter().map(|m| m.surface).collect();
     let mut features = Features::decide(frame.settings, lights, &surfaces);
@@ -177,21 +184,24 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
     let recursion = frame.settings.recursion;
     let mut counters = Counters::default();
     let capture = tile.capture.is_some();
-    let set = super::camera::sample_set(frame);
+    let set = frame.samples;
     let lanes =
         shader.point_lights_only() && geometry.packets_pay_off() && !frame.modes.per_sample_shading;
     // Taken out of the tile for the stage and put back at the end.
-    let mut scratch = if lanes {
-        Some(
-            tile.shade_scratch
-                .take()
-                .unwrap_or_else(|| Box::new(LaneScratch::new())),
-        )
-    } else {
-        None
-    };
+    let mut scratch = lanes.then(|| tile.buffers.take::<LaneScratch>());
+    let mut shaded = tile.buffers.take::<SampleRadiance>();
+    let camera_rays = &tile
+        .buffers
+        .get::<CameraRays>()
+        .expect("planned after camera-rays")
+        .0;
+    let primary_hits = &tile
+        .buffers
+        .get::<PrimaryHits>()
+        .expect("planned after cast")
+        .0;
     if let Some(scratch) = &mut scratch {
-        scratch.set_tile(&shader, &tile.rays, &tile.hits);
+        scratch.set_tile(&shader, camera_rays, primary_hits);
     }
     let mut rays = [Ray::new(DVec3::ZERO, DVec3::ZERO); LANES];
     let mut hits: [Option<SceneHit>; LANES] = [None; LANES];
@@ -205,14 +215,10 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
         })
         .collect();
     let mut cursor = SampleCursor { i: 0, s: 0, spp };
-    let mut out = SampleOut::new(
-        &mut tile.samples,
-        &mut tile.valid,
-        tile.capture.as_deref_mut(),
-        spp,
-    );
+    let SampleRadiance { samples, valid } = &mut *shaded;
+    let mut out = SampleOut::new(samples, valid, tile.capture.as_deref_mut(), spp);
     if let Some(mut scratch) = scratch {
-        let tile_rays = (&tile.rays[..], &tile.hits[..]);
+        let tile_rays = (&camera_rays[..], &primary_hits[..]);
         let sampling = (&pixels[..], &mut cursor, capture);
         lane_bundles(
             &shader,
@@ -222,11 +228,13 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
             &mut scratch,
             &mut out,
         );
+        drop(out);
         tile.counters.add(&counters);
-        tile.shade_scratch = Some(scratch);
+        tile.buffers.put(scratch);
+        tile.buffers.put(shaded);
         return;
     }
-    for (bundle, bundle_hits) in tile.rays.iter().zip(tile.hits.iter()) {
+    for (bundle, bundle_hits) in camera_rays.iter().zip(primary_hits.iter()) {
         // The bundle's rays and hits, one by one, before any is read: built just before
         // each use, they went through memory in pieces and were read whole (a
         // store-forwarding stall per sample).
@@ -257,8 +265,9 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
             out.finish(deepest, direct, taken, &mut counters);
         }
     }
+    drop(out);
     tile.counters.add(&counters);
-    tile.shade_scratch = scratch;
+    tile.buffers.put(shaded);
 }
 
 raystage_core::glue_dispatch!(

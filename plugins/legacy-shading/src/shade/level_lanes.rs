@@ -6,7 +6,7 @@
 
 use raystage_core::float::offset_ray_origin_lanes;
 
-use crate::tables::MaterialColumns;
+use crate::materials::MaterialColumns;
 use raystage_core::{
     BundleHits, DVec3, DirBox, LANES, LaneMask, Lanes3, RayBundle, RayPacket, Rgb, SurfaceLanes,
 };
@@ -131,7 +131,7 @@ pub(super) struct LaneMaterials {
     pub(super) reflection: [f64; LANES],
     /// The own colour is a texture's (lanes in `own` only).
     pub(super) textured: LaneMask,
-    /// The texture slot ([`crate::tables::MaterialColumns::NO_TEXTURE`] for none).
+    /// The texture slot ([`crate::materials::MaterialColumns::NO_TEXTURE`] for none).
     pub(super) texture: [u32; LANES],
 }
 

@@ -3,7 +3,7 @@
 
 use raystage_core::Rgb;
 
-use crate::Counters;
+use raystage_engine::Counters;
 
 /// The pixel and local sample of the next sample to shade, in tile order.
 pub(super) struct SampleCursor {
@@ -41,7 +41,7 @@ impl SampleCursor {
 pub(super) struct SampleOut<'a> {
     samples: &'a mut Vec<Rgb>,
     valid: &'a mut Vec<bool>,
-    capture: Option<&'a mut crate::CaptureBuffers>,
+    capture: Option<&'a mut raystage_engine::CaptureBuffers>,
     spp: u32,
     /// The current pixel's deepest bounce, lighting and light samples so far.
     deepest: u32,
@@ -55,7 +55,7 @@ impl<'a> SampleOut<'a> {
     pub(super) fn new(
         samples: &'a mut Vec<Rgb>,
         valid: &'a mut Vec<bool>,
-        capture: Option<&'a mut crate::CaptureBuffers>,
+        capture: Option<&'a mut raystage_engine::CaptureBuffers>,
         spp: u32,
     ) -> Self {
         Self {

@@ -5,15 +5,14 @@ use std::fmt;
 
 use serde::Serialize;
 
-use crate::stage::{Need, PlanInput};
-use crate::{Phase, Stage};
+use crate::{App, Need, PhaseOrder, PlanInput, Slot, SlotKind, Stage};
 
 /// One stage's verdict.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct PlanEntry {
     /// Stage name.
     pub stage: &'static str,
-    /// Phase.
+    /// Phase name.
     pub phase: &'static str,
     /// Registering plugin.
     pub plugin: &'static str,
@@ -21,24 +20,30 @@ pub struct PlanEntry {
     pub run: bool,
     /// Why it runs (needs met) or why not (the first need not met).
     pub reason: String,
-    /// Work inside the stage that is switched on or off for this scene (`soft shadows: off
-    /// (no light has a radius)`).
+    /// Work inside the stage that is switched on or off for this scene.
     pub details: Vec<String>,
 }
 
 /// The verdict for every registered stage, in run order.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Plan {
-    /// Entries in run order.
+    /// Entries in run order (the order of the stages given to [`Plan::decide`]).
     pub entries: Vec<PlanEntry>,
 }
 
+fn article(word: &str) -> &'static str {
+    match word.chars().next() {
+        Some(c) if "AEIOUaeiou".contains(c) => "an",
+        _ => "a",
+    }
+}
+
 impl Plan {
-    /// Decides each stage in order. A stage's resource needs are met only by earlier stages
-    /// that run, so skipping cascades.
+    /// Decides each stage in order. A need on a resource or buffer is met only by an earlier
+    /// stage that runs and writes it (or by the application), so skipping cascades.
     #[must_use]
-    pub fn decide(stages: &[Stage], input: &PlanInput<'_>) -> Self {
-        let mut written: HashSet<&'static str> = HashSet::new();
+    pub fn decide<A: App>(stages: &[Stage<A>], input: &PlanInput<'_, A>) -> Self {
+        let mut written: HashSet<Slot> = A::provided().into_iter().collect();
         let mut entries = Vec::with_capacity(stages.len());
         for stage in stages {
             let mut reasons = Vec::new();
@@ -69,10 +74,9 @@ impl Plan {
                 plugin: stage.plugin,
                 run,
                 reason,
-                details: if run {
-                    stage.details.map(|d| d(input)).unwrap_or_default()
-                } else {
-                    Vec::new()
+                details: match (run, stage.details) {
+                    (true, Some(d)) => d(input),
+                    _ => Vec::new(),
                 },
             });
         }
@@ -92,37 +96,59 @@ impl Plan {
     }
 
     /// Entries of one phase.
-    pub fn phase(&self, phase: Phase) -> impl Iterator<Item = &PlanEntry> {
+    pub fn phase<P: PhaseOrder>(&self, phase: P) -> impl Iterator<Item = &PlanEntry> {
         self.entries.iter().filter(move |e| e.phase == phase.name())
     }
 }
 
-fn check(
-    need: &Need,
-    input: &PlanInput<'_>,
-    written: &HashSet<&'static str>,
+fn slot_name<A: App>(slot: &Slot, input: &PlanInput<'_, A>) -> String {
+    match slot.kind() {
+        // The scene-file name where the component has one.
+        SlotKind::Component => input
+            .components
+            .name_of(slot.id())
+            .unwrap_or(slot.name())
+            .to_string(),
+        _ => slot.to_string(),
+    }
+}
+
+fn met<A: App>(slot: &Slot, input: &PlanInput<'_, A>, written: &HashSet<Slot>) -> Option<usize> {
+    match slot.count(input.world) {
+        Some(n) => (n > 0).then_some(n),
+        None => written.contains(slot).then_some(0),
+    }
+}
+
+fn check<A: App>(
+    need: &Need<A>,
+    input: &PlanInput<'_, A>,
+    written: &HashSet<Slot>,
 ) -> Result<String, String> {
     match need {
-        Need::Entities { component, count } => match count(input.world) {
-            0 => Err(format!("no entity has a {component} component")),
-            1 => Ok(format!("1 entity with {component}")),
-            n => Ok(format!("{n} entities with {component}")),
-        },
-        Need::Resource(r) => {
-            if written.contains(r) {
-                Ok(format!("{r} available"))
-            } else {
-                Err(format!(
-                    "{r} is not produced (the stage that writes it is skipped)"
-                ))
+        Need::Slot(slot) => {
+            let name = slot_name(slot, input);
+            match (slot.kind(), met(slot, input, written)) {
+                (SlotKind::Component, None) => {
+                    Err(format!("no entity has {} {name} component", article(&name)))
+                }
+                (SlotKind::Component, Some(1)) => Ok(format!("1 entity with {name}")),
+                (SlotKind::Component, Some(n)) => Ok(format!("{n} entities with {name}")),
+                (_, Some(_)) => Ok(format!("{name} available")),
+                (_, None) => Err(format!(
+                    "{name} is not produced (the stage that writes it is skipped)"
+                )),
             }
         }
-        Need::AnyResource(rs) => match rs.iter().find(|r| written.contains(*r)) {
-            Some(r) => Ok(format!("{r} available")),
-            None => Err(format!("none of {} is produced", rs.join(", "))),
+        Need::AnySlot(slots) => match slots.iter().find(|s| met(s, input, written).is_some()) {
+            Some(s) => Ok(format!("{} available", slot_name(s, input))),
+            None => {
+                let names: Vec<String> = slots.iter().map(|s| slot_name(s, input)).collect();
+                Err(format!("none of {} is produced", names.join(", ")))
+            }
         },
         Need::Tagged { tag, min, why } => {
-            let (n, names) = input.registry.count_tagged(input.world, tag);
+            let (n, names) = input.components.count_tagged(input.world, *tag);
             let list = if names.is_empty() {
                 String::new()
             } else {
