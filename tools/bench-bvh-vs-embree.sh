@@ -2,6 +2,7 @@
 # Ray-casting throughput side by side with Embree on the same rays (needs the reference tools:
 # `bash ../shared/tools/reftools/setup.sh`, which prints the venv's python):
 #   PY=/path/to/venv/bin/python bash tools/bench-bvh-vs-embree.sh [MESH] [RAYDIR]
+# RAYSTAGE=<binary> times another build (and skips the cargo build).
 # Makes 1M camera and 1M random rays with raybench.py, then for each ray set and thread count
 # runs Embree and `raystage bench-rays` three times, interleaved, and compares the hits.
 set -euo pipefail
@@ -11,7 +12,8 @@ R=${RAYBENCH:-../shared/tools/reftools/raybench.py}
 MESH=${1:-scenes/meshes/stanford-bunny.obj}
 DIR=${2:-target/rays}
 mkdir -p "$DIR"
-cargo build --release -q
+BIN=${RAYSTAGE:-./target/release/raystage}
+[ -n "${RAYSTAGE:-}" ] || cargo build --release -q
 for kind in camera random; do
   [ -f "$DIR/$kind.bin" ] || "$PY" "$R" rays "$MESH" --kind "$kind" --n 1000000 --out "$DIR/$kind.bin"
 done
@@ -21,7 +23,7 @@ for kind in camera random; do
     echo "== $kind rays, $t thread(s)"
     for _ in 1 2 3; do
       "$PY" "$R" embree "$MESH" "$DIR/$kind.bin" --threads "$t" --repeat 5 --hits "$DIR/embree-$kind-$t.bin" | grep -E "build|Mrays"
-      ./target/release/raystage bench-rays "$MESH" "$DIR/$kind.bin" --threads "$t" --repeat 5 --hits "$DIR/ours-$kind-$t.bin" | grep -E "build|Mrays"
+      "$BIN" bench-rays "$MESH" "$DIR/$kind.bin" --threads "$t" --repeat 5 --hits "$DIR/ours-$kind-$t.bin" | grep -E "build|Mrays"
     done
   done
   "$PY" "$R" compare "$DIR/ours-$kind-1.bin" "$DIR/embree-$kind-1.bin"
