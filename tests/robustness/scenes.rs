@@ -2,7 +2,7 @@
 //! infinite pixel and without a dropped sample; the two scale versions match.
 
 use hecs::World;
-use raystage_core::DVec3;
+use raystage_core::{Camera, DVec3};
 use raystage_engine::{Counters, Film};
 use raystage_shapes::Triangle;
 
@@ -41,8 +41,65 @@ fn scene_camera_inside_sphere() {
 
 #[test]
 fn scene_facing_mirrors_full_recursion() {
-    let (_, c) = check_scene("facing-mirrors");
-    assert!(c.reflection_rays <= 1000 * c.camera_rays);
+    // Mirrors x = -1 and x = 1 (reflection 1), a ball of radius 0.2 at (0, 0.5, 0), one sample
+    // per pixel at its corner, recursion 1000. A reflection off a plane x = const negates d.x
+    // only, so unfolding the mirrors makes every path a straight line `eye + s d` that crosses
+    // cell k (x in [2k - 1, 2k + 1], k = 0 from the eye) on its k-th segment, where the ball's
+    // image sits at (2k, 0.5, 0). A path that meets the ball on segment k <= 1000 spawned k
+    // reflection rays; one that never does spawned 1000 (the mirror hit at depth 0 spawns
+    // none) and shows black (a perfect mirror has no colour of its own). The expected count
+    // is summed over the camera rays from this geometry alone.
+    let (film, c) = check_scene("facing-mirrors");
+    let e = crate::common::engine_with(&extreme("facing-mirrors"));
+    let cam = *e.world().query::<&Camera>().iter().next().unwrap().1;
+    let settings = e.settings();
+    assert_eq!((settings.recursion, settings.supersample), (1000, 1));
+    let (ball, radius) = (DVec3::new(0.0, 0.5, 0.0), 0.2);
+    let b = cam.try_basis(film.width, film.height).unwrap();
+    let (mut expected, mut met_ball, mut closest_call) = (0u64, 0, f64::INFINITY);
+    for y in 0..film.height {
+        for x in 0..film.width {
+            let r = b.ray(f64::from(x), f64::from(y));
+            assert!(r.dir.x > 0.0, "every ray heads for the mirror x = 1 first");
+            // First cell whose ball image the line crosses (both roots ahead: the eye is
+            // outside every image).
+            let k = (0..=1000u64).find(|&k| {
+                let oc = r.origin - (ball + DVec3::X * (2 * k) as f64);
+                let (a, h, cc) = (r.dir.length_squared(), oc.dot(r.dir), oc.length_squared());
+                let disc = h * h - a * (cc - radius * radius);
+                // How near the line passes to tangency, relative: the count is exact only
+                // where no rounding can flip the answer.
+                closest_call = closest_call.min(disc.abs() / (h * h));
+                disc > 0.0 && -h > 0.0
+            });
+            let p = film.get(x, y);
+            match k {
+                Some(k) => {
+                    expected += k;
+                    met_ball += 1;
+                    assert!(p.max_element() > 0.0, "({x}, {y}) sees the ball: {p}");
+                }
+                None => {
+                    expected += 1000;
+                    assert_eq!(p, DVec3::ZERO, "({x}, {y}) never meets the ball");
+                }
+            }
+        }
+    }
+    eprintln!(
+        "facing mirrors: {met_ball} of {} rays meet the ball; {expected} reflection rays; \
+         nearest tangency {closest_call:e}",
+        c.camera_rays
+    );
+    // Positions after 1000 exact reflections (only d.x changes sign) carry rounding of
+    // about 1e-13 relative: 1e-9 is far outside it.
+    assert!(
+        closest_call > 1e-9,
+        "a ray grazes a ball image: {closest_call:e}"
+    );
+    assert!(met_ball > 0, "some path must meet the ball");
+    assert_eq!(c.camera_rays, u64::from(film.width * film.height));
+    assert_eq!(c.reflection_rays, expected, "{c:?}");
 }
 
 #[test]

@@ -210,17 +210,17 @@ pub fn mirrors() -> World {
 
 #[test]
 fn case_42_two_facing_mirrors_at_full_recursion() {
-    // The largest recursion the engine accepts (1000): the render terminates, every path has
-    // at most `recursion` bounces (reflection rays <= recursion x camera rays) and the film is
-    // finite (0.75^1000 underflows towards 0, never NaN). 1001 is rejected up front.
+    // The largest recursion the engine accepts (1000): the render terminates and the film is
+    // finite (0.75^1000 underflows towards 0, never NaN). Every camera ray has d.x = 1 and
+    // nothing lies between the mirrors, so each path bounces until the depth runs out: the
+    // hits at depths 1000..=1 each spawn one reflection ray, the one at depth 0 none, and a
+    // perfect mirror shows no colour of its own, so every pixel is black. 1001 is rejected.
     let (film, c) = render(mirrors(), settings_rec(4, 4, 1000));
     assert_finite(&film, "mirrors");
     assert_eq!(c.nonfinite_dropped, 0);
-    assert!(c.reflection_rays <= 1000 * c.camera_rays, "{c:?}");
-    assert!(
-        c.reflection_rays >= 999 * c.camera_rays,
-        "paths must bounce all the way: {c:?}"
-    );
+    assert_eq!(c.camera_rays, 16);
+    assert_eq!(c.reflection_rays, 1000 * c.camera_rays, "{c:?}");
+    assert!(film.pixels.iter().all(|p| *p == DVec3::ZERO));
     let mut e = raystage_plugins::default_engine();
     e.set_scene(mirrors(), settings_rec(4, 4, 1001), None);
     let err = e
