@@ -194,6 +194,64 @@ fn counters_of(name: &str, modes: Modes) -> (Counters, Film) {
     (r.counters, e.resources().get::<Film>().unwrap().clone())
 }
 
+/// `spheres-only.ron` solved analytically: for each pixel's one sample (at its corner), the
+/// nearest sphere the camera ray meets; returns how many rays hit some sphere and at how many
+/// of those hits the light lies on the outward side (the viewer is outside every sphere, so
+/// that is the viewer's side). Panics if a ray grazes a sphere or a hit sees the light edge-on
+/// closely enough for rounding to change either count.
+fn spheres_only_hits_and_lit_sides() -> (u64, u64) {
+    use raystage_core::{Camera, DVec3, Light};
+    let e = engine_with(&scene("spheres-only.ron"));
+    let s = e.settings();
+    assert_eq!((s.supersample, s.recursion, s.soft_shadows), (1, 0, false));
+    let cam = *e.world().query::<&Camera>().iter().next().unwrap().1;
+    let lights: Vec<Light> = e
+        .world()
+        .query::<&Light>()
+        .iter()
+        .map(|(_, l)| *l)
+        .collect();
+    assert_eq!(lights.len(), 1);
+    let light = lights[0].position;
+    let spheres: Vec<(DVec3, f64)> = e
+        .world()
+        .query::<&raystage_shapes::Sphere>()
+        .iter()
+        .map(|(_, s)| (s.center, s.radius))
+        .collect();
+    assert_eq!(spheres.len(), 3);
+    let b = cam.try_basis(s.width, s.height).unwrap();
+    let (mut hits, mut facing) = (0, 0);
+    for y in 0..s.height {
+        for x in 0..s.width {
+            let r = b.ray(f64::from(x), f64::from(y));
+            let mut best: Option<(f64, DVec3, f64)> = None;
+            for &(c, rad) in &spheres {
+                let oc = r.origin - c;
+                let (a, h, cc) = (r.dir.length_squared(), oc.dot(r.dir), oc.length_squared());
+                let disc = h * h - a * (cc - rad * rad);
+                assert!(
+                    disc.abs() > 1e-9 * h * h,
+                    "({x}, {y}) grazes the sphere at {c}"
+                );
+                let t = (-h - disc.max(0.0).sqrt()) / a;
+                if disc > 0.0 && t > 0.0 && best.is_none_or(|b| t < b.0) {
+                    best = Some((t, c, rad));
+                }
+            }
+            if let Some((t, c, rad)) = best {
+                hits += 1;
+                let p = r.at(t);
+                let to_light = light - p;
+                let cos = ((p - c) / rad).dot(to_light) / to_light.length();
+                assert!(cos.abs() > 1e-9, "({x}, {y}) sees the light edge-on");
+                facing += u64::from(cos > 0.0);
+            }
+        }
+    }
+    (hits, facing)
+}
+
 #[test]
 fn spheres_and_a_point_light_do_no_bvh_texture_soft_shadow_or_refraction_work() {
     let (c, film) = counters_of(
@@ -207,16 +265,15 @@ fn spheres_and_a_point_light_do_no_bvh_texture_soft_shadow_or_refraction_work() 
     assert_eq!(c.texture_lookups, 0, "no textures");
     assert_eq!(c.refraction_rays, 0, "no refraction");
     assert_eq!(c.reflection_rays, 0, "recursion 0");
-    // One light sample per lit hit: no soft-shadow sampling.
-    let hits = film
-        .pixels
-        .iter()
-        .filter(|p| p.z != 1.0 || p.x != p.y)
-        .count() as u64;
-    assert!(
-        c.light_samples <= hits + 1000 && c.light_samples >= hits / 2,
-        "{} samples, ~{hits} hits",
-        c.light_samples
+    // Hard shadows, recursion 0: exactly one light sample per light per camera ray that hits
+    // something, and a shadow ray only where the light is on the viewer's side of the
+    // surface. Both counts are derived from the scene's spheres analytically.
+    let (hits, facing) = spheres_only_hits_and_lit_sides();
+    assert_eq!(c.camera_rays, u64::from(film.width * film.height));
+    assert_eq!(c.light_samples, hits, "one light, one sample per hit");
+    assert_eq!(
+        c.shadow_rays, facing,
+        "shadow rays where the light faces the viewer's side"
     );
     // Forced on: the same image, but the work that was left out is done.
     let (f, forced) = counters_of(
