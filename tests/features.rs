@@ -276,6 +276,51 @@ fn soft_shadow_penumbra_is_between_umbra_and_light_and_adapts() {
 }
 
 #[test]
+fn soft_shadows_add_no_samples_where_the_first_15_agree() {
+    // Soft shadows on (light A has a radius), every camera ray hits the floor. Light A lies
+    // below the floor, so every one of its 15 samples is 0 (the viewer's side faces away);
+    // light B has radius 0, so its 15 samples are the same point and equal. The adaptive rule
+    // adds floor(1000 (max - min)^3) samples only where max > min: here none, so exactly
+    // 2 x 15 light samples per hit, 15 shadow rays (light B's), and the image of hard shadows.
+    let build = || {
+        let mut w = World::new();
+        w.spawn((top_camera(3.0),));
+        for (position, radius) in [
+            (DVec3::new(0.0, 0.0, -10.0), 1.0),
+            (DVec3::new(2.0, 1.0, 10.0), 0.0),
+        ] {
+            w.spawn((Light {
+                position,
+                radius,
+                color: DVec3::ONE,
+                intensity: 1.0,
+            },));
+        }
+        w.spawn((
+            Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            Solid { color: DVec3::ONE },
+        ));
+        w
+    };
+    let mut s = small(24, 16);
+    s.soft_shadows = true;
+    let (soft, c) = render(build(), s.clone());
+    let hits = 24 * 16;
+    assert_eq!(c.camera_rays, hits);
+    assert_eq!(c.light_samples, 30 * hits, "{c:?}");
+    assert_eq!(c.shadow_rays, 15 * hits, "{c:?}");
+    s.soft_shadows = false;
+    let (hard, c) = render(build(), s);
+    assert_eq!((c.light_samples, c.shadow_rays), (2 * hits, hits));
+    for (a, b) in soft.pixels.iter().zip(&hard.pixels) {
+        assert!(close(*a, *b, 1e-12) && a.x > 0.0, "soft {a} hard {b}");
+    }
+}
+
+#[test]
 fn random_sampling_differs_from_uniform_but_keeps_the_mean() {
     let build = |method| {
         let mut w = World::new();
@@ -386,7 +431,8 @@ fn transparent_index_one_sphere_is_invisible() {
 }
 
 #[test]
-fn refraction_bends_and_total_internal_reflection_stays_finite() {
+fn refraction_at_index_1_5_and_100_over_a_checker_stays_finite() {
+    // Only finiteness and that refraction ran; the bend itself is measured in `refraction.rs`.
     for ior in [1.5, 100.0] {
         let surface = Surface {
             opacity: 0.9,
