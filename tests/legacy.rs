@@ -27,7 +27,7 @@ fn all_nic() -> Vec<PathBuf> {
 
 /// Mean absolute difference in levels after averaging both images over 8x8 blocks, over the
 /// blocks `keep` accepts (block column, block row).
-fn block_mad(a: &[u8], b: &[u8], w: u32, h: u32, keep: impl Fn(u32, u32) -> bool) -> f64 {
+pub fn block_mad(a: &[u8], b: &[u8], w: u32, h: u32, keep: impl Fn(u32, u32) -> bool) -> f64 {
     let (bw, bh) = (w / 8, h / 8);
     let mut sum = 0.0;
     let mut n = 0usize;
@@ -81,11 +81,21 @@ fn scene3_uniform_matches_reference_pixel_by_pixel() {
 
 fn random_scene(scene: &str, reference: &str, keep: impl Fn(u32, u32) -> bool) {
     let (w, h, actual) = render_legacy(&legacy(scene));
+    random_scene_rendered(scene, (w, h, &actual), reference, keep);
+}
+
+/// [`random_scene`] for a render already made: `(width, height, RGB8)`.
+fn random_scene_rendered(
+    scene: &str,
+    (w, h, actual): (u32, u32, &[u8]),
+    reference: &str,
+    keep: impl Fn(u32, u32) -> bool,
+) {
     let (rw, rh, expected) = read_rgb8(&legacy(reference));
     assert_eq!((w, h), (rw, rh));
-    let mad = block_mad(&actual, &expected, w, h, keep);
+    let mad = block_mad(actual, &expected, w, h, keep);
     if mad > 1.5 {
-        let dir = write_failure(scene.replace('/', "_").as_str(), w, h, &actual, &expected);
+        let dir = write_failure(scene.replace('/', "_").as_str(), w, h, actual, &expected);
         panic!(
             "{scene}: 8x8 block mean abs diff {mad:.3} > 1.5 levels; see {}",
             dir.display()
@@ -115,9 +125,12 @@ fn scene1_earth2_matches_reference_over_blocks() {
 #[test]
 fn scene2_matches_reference_over_blocks_outside_the_acne() {
     // Excluded: every 8x8 block in which some pixel's camera ray hits one of the two huge
-    // spheres (radius 997 and 10002). The original's single-precision maths with a fixed 1e-4
-    // offset speckles them ("acne"), a documented bug we do not reproduce; the mask comes from
-    // our own closest-hit query, not from hand-drawn rectangles.
+    // spheres (radius 997 and 10002), which are the scene's two mirrors (reflection 1). The
+    // original's single-precision maths with a fixed 1e-4 offset speckles them and what they
+    // reflect ("acne"), a documented bug we do not reproduce; the mask comes from our own
+    // closest-hit query, not from hand-drawn rectangles. It covers 47% of the blocks
+    // (`docs/fidelity.md` shows it); the mirrors are tested against the legacy model in
+    // `fidelity.rs` instead.
     let huge = huge_sphere_blocks(&legacy("scene2.nic"), 100.0);
     let excluded = huge.iter().filter(|&&b| b).count();
     assert!(
@@ -125,14 +138,18 @@ fn scene2_matches_reference_over_blocks_outside_the_acne() {
         "mask covers {excluded} of {} blocks",
         huge.len()
     );
-    random_scene("scene2.nic", "reference/scene2.png", |bx, by| {
-        !huge[(by * 80 + bx) as usize]
-    });
+    let (w, h, actual) = crate::fidelity::scene2_rgb8();
+    random_scene_rendered(
+        "scene2.nic",
+        (*w, *h, actual),
+        "reference/scene2.png",
+        |bx, by| !huge[(by * 80 + bx) as usize],
+    );
 }
 
 /// For a 640-wide image: which 8x8 blocks contain a pixel whose camera ray hits a sphere of
 /// radius above `min_radius`.
-fn huge_sphere_blocks(scene: &Path, min_radius: f64) -> Vec<bool> {
+pub fn huge_sphere_blocks(scene: &Path, min_radius: f64) -> Vec<bool> {
     use raystage_core::{CameraBasis, Ray};
     let mut e = engine_with(scene);
     e.run_until("link").expect("runs to link");
