@@ -319,13 +319,25 @@ fn scene2_fidelity_pictures_in_the_docs_are_current() {
     };
     let (ours_in, ours_out) = (mad(ours, true), mad(ours, false));
     let (shipped_in, shipped_out) = (mad(&shipped, true), mad(&shipped, false));
+    // The sign: the original's speckle is dark (raystage brighter on average inside).
+    let (mut brighter, mut channels) = (0.0, 0usize);
+    for (i, (a, b)) in ours.iter().zip(&original).enumerate() {
+        let (x, y) = ((i / 3) as u32 % w, (i / 3) as u32 / w);
+        if excluded[((y / 8) * (w / 8) + x / 8) as usize] {
+            brighter += f64::from(*a) - f64::from(*b);
+            channels += 1;
+        }
+    }
+    let brighter = brighter / channels as f64;
     eprintln!(
         "scene2: {n} of {} blocks excluded; 8x8 block MAD against the original: raystage \
          {ours_in:.3} inside, {ours_out:.3} outside; the original's second run \
-         {shipped_in:.3} inside, {shipped_out:.3} outside",
+         {shipped_in:.3} inside, {shipped_out:.3} outside; raystage brighter inside by \
+         {brighter:.3} levels on average",
         excluded.len()
     );
     assert!(ours_in > 1.5 && shipped_in < 1.5, "{ours_in} {shipped_in}");
+    assert!(brighter > 0.9 * ours_in, "{brighter} {ours_in}");
     assert!(
         ours_out < 0.5 && shipped_out < 0.5,
         "{ours_out} {shipped_out}"
