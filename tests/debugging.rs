@@ -143,7 +143,7 @@ fn build_bvh_runs_once_there_are_enough_objects() {
         .get::<raystage_engine::SceneGeometry>()
         .unwrap();
     assert!(!linear.has_top_level());
-    let basis = *e
+    let basis = e
         .resources()
         .get::<raystage_engine::stages::camera::CameraView>()
         .unwrap()

@@ -150,7 +150,7 @@ fn scene2_matches_reference_over_blocks_outside_the_acne() {
 /// For a 640-wide image: which 8x8 blocks contain a pixel whose camera ray hits a sphere of
 /// radius above `min_radius`.
 pub fn huge_sphere_blocks(scene: &Path, min_radius: f64) -> Vec<bool> {
-    use raystage_core::{CameraBasis, Ray};
+    use raystage_core::Ray;
     let mut e = engine_with(scene);
     e.run_until("link").expect("runs to link");
     let (w, h) = (e.settings().width, e.settings().height);
