@@ -137,8 +137,8 @@ fn a_plugin_integrator_and_light_type_render_and_the_legacy_stages_are_skipped()
     let glow = DVec3::new(1.5, -0.7, 2.0);
     for y in 0..9 {
         for x in 0..12 {
-            // One sample per pixel at its centre: exactly the cosine at the floor point.
-            let r = basis.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            // One grid sample per pixel, at the pixel's corner: exactly the cosine there.
+            let r = basis.ray(f64::from(x), f64::from(y));
             let p = r.origin + r.dir * (-r.origin.z / r.dir.z);
             let want = DVec3::new(1.0, 0.5, 0.25) * (glow - p).normalize().z;
             let got = film.get(x, y);
