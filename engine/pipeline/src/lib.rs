@@ -34,4 +34,4 @@ pub use plan::{Plan, PlanEntry};
 pub use registry::{ComponentEntry, ComponentRegistry, Entry, Insert, Registries, Registry};
 pub use resources::{Resources, SharedResources, StageAccess, StageResources};
 pub use slot::{Buffer, Declare, Resource, Slot, SlotKind, Tag, With};
-pub use stage::Stage;
+pub use stage::{DetailsFn, Stage};

@@ -5,6 +5,9 @@ use std::sync::Arc;
 use crate::need::Check;
 use crate::{App, Declare, Need, PlanInput, Slot, StageAccess, Tag};
 
+/// Lists the work inside a stage that a scene switches on or off.
+pub type DetailsFn<A> = fn(&PlanInput<'_, A>) -> Vec<String>;
+
 /// A named unit of pipeline work. Its declarations say what it needs (it is skipped
 /// otherwise), what it may read besides, and what it writes; [`crate::Plan::decide`] derives
 /// the plan from them and the stage's resource view enforces them.
@@ -46,7 +49,7 @@ pub struct Stage<A: App> {
     /// The work.
     pub run: A::Run,
     /// Lists the work inside the stage that this scene switches on or off.
-    pub details: Option<fn(&PlanInput<'_, A>) -> Vec<String>>,
+    pub details: Option<DetailsFn<A>>,
     /// The application's own per-stage extras.
     pub extra: A::Extra,
 }
@@ -152,7 +155,7 @@ impl<A: App> Stage<A> {
 
     /// Sets the function that lists the work inside the stage for a scene.
     #[must_use]
-    pub fn details(mut self, f: fn(&PlanInput<'_, A>) -> Vec<String>) -> Self {
+    pub fn details(mut self, f: DetailsFn<A>) -> Self {
         self.details = Some(f);
         self
     }
