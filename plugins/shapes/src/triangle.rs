@@ -184,10 +184,14 @@ impl TriangleShape {
         }
         let (az, bz, cz) = (a.z * sz, b.z * sz, c.z * sz);
         let ts = e0 * az + e1 * bz + e2 * cz;
+        // An early out only where t = ts / det is surely >= t_max (4 ulps of slack for the
+        // roundings of both sides): the final `t < t_max` decides, so that
+        // `intersect(ray, next_up(t))` finds the hit at t again.
+        let limit = t_max * det * (1.0 + 4.0 * f64::EPSILON);
         let in_range = if det > 0.0 {
-            ts > 0.0 && ts < t_max * det
+            ts > 0.0 && ts < limit
         } else {
-            ts < 0.0 && ts > t_max * det
+            ts < 0.0 && ts > limit
         };
         if !in_range {
             return None;
