@@ -167,8 +167,8 @@ impl Torus {
         ]
     }
 
-    /// The first crossing along the local ray `o + s d` (`|d| = 1`) with
-    /// `s_min < s < s_max`.
+    /// The first crossing along the local ray `o + s d` (`|d| = 1`) with `s_min < s`, or
+    /// `None` when there is none or the ray reaches the torus only beyond about `s_max`.
     fn first_root(&self, o: DVec3, d: DVec3, s_min: f64, s_max: f64) -> Option<f64> {
         let (big_r, r) = (self.major, self.minor);
         // Bounding sphere |p| <= R + r: the half-chord from the perpendicular part of o,
@@ -193,8 +193,11 @@ impl Torus {
             return None;
         }
         lo = lo.max(0.0);
-        hi = hi.min(s_max);
-        if !(lo <= hi) {
+        // The segment does not depend on s_max (only whether to look at all, with slack for
+        // rounding): the refined root is then the same for every limit, so that
+        // `intersect(ray, next_up(t))` finds the hit at t again. The caller compares it with
+        // its limit.
+        if !(lo <= hi && lo < s_max * (1.0 + gamma(4))) {
             return None;
         }
         // Restart from the entry point: the coefficients then scale with the torus, not with
@@ -220,7 +223,7 @@ impl Torus {
                     refine(dist, prev, next, q_prev)
                 };
                 let s_total = lo + s;
-                if s_total > s_min && s_total < s_max {
+                if s_total > s_min {
                     return Some(s_total);
                 }
             }
