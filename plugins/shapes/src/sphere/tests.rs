@@ -158,16 +158,10 @@ fn bundles_leaving_the_sphere_match_per_ray() {
 
 /// Directions from `origin` to `LANES` random points of the cube of half-size `half`
 /// around `light`.
-fn cube_dirs(
-    u: &mut impl FnMut() -> f64,
-    light: DVec3,
-    half: f64,
-    origin: DVec3,
-) -> Vec<DVec3> {
+fn cube_dirs(u: &mut impl FnMut() -> f64, light: DVec3, half: f64, origin: DVec3) -> Vec<DVec3> {
     (0..LANES)
         .map(|_| {
-            light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * half
-                - origin
+            light + DVec3::new(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0) * half - origin
         })
         .collect()
 }
