@@ -1,9 +1,10 @@
-//! The shape contract every built-in shape passes (as in `raystage-shapes`' sphere tests),
-//! plus analytic cases of the torus quartic: holes, equators, thin tori, far origins, grazing.
+//! The shape contract every shape passes (`raystage-testing`), plus analytic cases of the
+//! torus quartic: holes, equators, thin tori, far origins, grazing.
 
 use proptest::prelude::*;
 use raystage_core::float::offset_ray_origin;
 use raystage_core::{DVec3, Ray, Shape, ShapeHit, SurfaceHit};
+use raystage_testing::{ShapeContract, SurfacePoint};
 use raystage_torus::Torus;
 
 fn torus(center: DVec3, axis: DVec3, major: f64, minor: f64) -> Torus {
@@ -41,14 +42,6 @@ fn hit(t: &Torus, o: DVec3, d: DVec3) -> Option<(ShapeHit, SurfaceHit)> {
     let ray = Ray::new(o, d);
     let h = t.intersect(&ray, f64::INFINITY)?;
     Some((h, t.surface(&ray, &h)))
-}
-
-fn unit_dir(theta: f64, phi: f64) -> DVec3 {
-    DVec3::new(
-        theta.sin() * phi.cos(),
-        theta.sin() * phi.sin(),
-        theta.cos(),
-    )
 }
 
 #[test]
@@ -244,72 +237,35 @@ fn bounds_contain_the_surface() {
     }
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
-    #[test]
-    fn aimed_rays_hit_and_spawned_rays_do_not_rehit(
-        scale_exp in -3.0f64..5.0, ratio_exp in -3.0f64..-0.05,
-        cx in -1e3f64..1e3, cy in -1e3f64..1e3, cz in -1e3f64..1e3,
-        ax in -1.0f64..1.0, ay in -1.0f64..1.0, az in -1.0f64..1.0,
-        phi in 0.0f64..std::f64::consts::TAU, theta in 0.0f64..std::f64::consts::TAU,
-        dtheta in 0.01f64..3.13, dphi in 0.0f64..std::f64::consts::TAU,
-        len_exp in -3.0f64..3.0, dist_exp in -2.0f64..3.0,
-    ) {
-        let axis = DVec3::new(ax, ay, az);
-        prop_assume!(axis.length() > 0.1);
-        let big_r = 10f64.powf(scale_exp);
-        let r = big_r * 10f64.powf(ratio_exp);
-        let t = torus(DVec3::new(cx, cy, cz) * big_r, axis, big_r, r);
-        let (target, n) = point(&t, phi, theta);
-        // 1. From just outside along the normal (nothing else can be nearer): hits the target.
-        let k = 0.5 * r.min(big_r - r);
-        let o = target + n * k;
-        let scale = 10f64.powf(len_exp);
-        let (h, s) = hit(&t, o, (target - o) * scale / k).expect("aimed ray missed");
-        let err = (h.t * scale - k).abs() / big_r;
-        prop_assert!(err < 1e-9 * (1.0 + t.center.abs().max_element() / big_r), "t error {err:e} R");
-        prop_assert!(s.n.dot(n) > 1.0 - 1e-9, "normal {} vs {}", s.n, n);
-        // 2. From a random direction (the target may be hidden): the first hit is on the
-        // torus and no farther than the target.
-        let dir = unit_dir(dtheta, dphi);
-        let dist = (big_r + r) * 10f64.powf(dist_exp);
-        let o = target + if dir.dot(n) > 0.0 { dir } else { -dir } * dist;
-        let d = target - o;
-        let cos = d.normalize().dot(n).abs();
-        let ulps = f64::EPSILON * (t.center.abs().max_element() + big_r + r);
-        let Some((h, s)) = hit(&t, o, d) else {
-            // A ray this close to tangent at the target dips into the tube by about
-            // cos^2 r / 2 at most (the sagitta), below the rounding of the coordinates: it
-            // may touch the surface without a computable crossing.
-            prop_assert!(
-                cos * cos * r < 64.0 * ulps,
-                "ray aimed at a visible-side point missed (cos {cos:e})"
-            );
-            return Ok(());
-        };
-        // Past the target only by the root's conditioning: a position error of a few ulps of
-        // the coordinates, divided by the cosine of incidence.
-        prop_assert!(
-            h.t <= 1.0 || (h.t - 1.0) * d.length() <= 16.0 * ulps / cos,
-            "first hit {} beyond the target by {:e} ulps (cos {cos:e})",
-            h.t, (h.t - 1.0) * d.length() / ulps
-        );
-        prop_assert!(signed_distance(&t, s.p).abs() <= s.p_error.x * 3.0,
-            "hit point {:e} off the surface (bound {:e})", signed_distance(&t, s.p), s.p_error.x);
-        // 3. The reflected ray, spawned with the offset, does not hit the same spot again: a
-        // torus may be hit elsewhere (across the hole), but not within 1e-4 r of the point.
-        let refl = d - 2.0 * d.dot(s.n) * s.n;
-        let o2 = offset_ray_origin(s.p, s.p_error, s.n, refl);
-        if let Some((h2, _)) = hit(&t, o2, refl) {
-            prop_assert!(h2.t * refl.length() > 1e-4 * r, "re-hit at {:e} r", h2.t * refl.length() / r);
-        }
-        // 4. A ray into the tube leaves on the far side, not at the near side again.
-        let (e1, _) = s.n.any_orthonormal_pair();
-        let inward = -s.n + e1 * 0.3;
-        let o3 = offset_ray_origin(s.p, s.p_error, s.n, inward);
-        let h3 = hit(&t, o3, inward);
-        prop_assert!(h3.is_some_and(|(h3, _)| h3.t * inward.length() > 0.1 * r), "self-hit inward");
-    }
+/// Tori from 1e-3 to 1e5 in size, r / R from 1e-3 to 0.9, centres up to 1e3 sizes from the
+/// origin, any axis.
+fn tori() -> impl Strategy<Value = Torus> {
+    (
+        -3.0f64..5.0,
+        -3.0f64..-0.05,
+        (-1e3f64..1e3, -1e3f64..1e3, -1e3f64..1e3),
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+    )
+        .prop_filter_map("axis too short", |(scale, ratio, c, a)| {
+            let axis = DVec3::new(a.0, a.1, a.2);
+            let big_r = 10f64.powf(scale);
+            (axis.length() > 0.1).then(|| {
+                let center = DVec3::new(c.0, c.1, c.2) * big_r;
+                torus(center, axis, big_r, big_r * 10f64.powf(ratio))
+            })
+        })
+}
+
+/// The shape contract (`raystage-testing`): aimed rays, error bounds, spawned rays, bundles.
+#[test]
+fn shape_contract() {
+    ShapeContract::new(tori(), |t: &Torus, u| {
+        let (p, n) = point(t, u.x * std::f64::consts::TAU, u.y * std::f64::consts::TAU);
+        Some(SurfacePoint::new(p, n).clearance(t.minor.min(t.major - t.minor)))
+    })
+    .distance(signed_distance)
+    .closed(|t| point(t, 0.0, 0.0).0 - point(t, 0.0, 0.0).1 * t.minor)
+    .run();
 }
 
 /// The measured error, over 100 000 deterministic cases per scale (run with `--nocapture` to
