@@ -2,7 +2,8 @@
 
 use raystage_engine::{Engine, EngineBuilder, Plugin};
 
-/// Adds every built-in shape and texture plugin.
+/// Adds every built-in shape and texture plugin. A new plugin crate adds its line to `build`
+/// (and its dependency to this crate's `Cargo.toml`).
 pub struct DefaultPlugins;
 
 impl Plugin for DefaultPlugins {
