@@ -228,7 +228,6 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
             &mut scratch,
             &mut out,
         );
-        drop(out);
         tile.counters.add(&counters);
         tile.buffers.put(scratch);
         tile.buffers.put(shaded);
@@ -265,7 +264,6 @@ fn run(frame: &FrameContext<'_>, tile: &mut Tile) {
             out.finish(deepest, direct, taken, &mut counters);
         }
     }
-    drop(out);
     tile.counters.add(&counters);
     tile.buffers.put(shaded);
 }
