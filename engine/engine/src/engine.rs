@@ -333,7 +333,11 @@ impl Engine {
     ) -> Result<RunReport, EngineError> {
         let start = Instant::now();
         check_settings(&self.settings)?;
-        self.check_integrator()?;
+        // A run that stops early (debugging the stages before shading) needs no integrator;
+        // the plan still says why an unknown one's stages are skipped.
+        if stop.is_none() {
+            self.check_integrator()?;
+        }
         let plan = self.plan();
         let stages = Arc::clone(&self.stages);
         let last = stop.unwrap_or(stages.len().saturating_sub(1));

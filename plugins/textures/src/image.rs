@@ -455,6 +455,7 @@ mod tests {
         std::fs::write(dir.join("a.ppm"), b"P3 1 1 1 1 0 1").unwrap();
         let engine = || {
             raystage_engine::EngineBuilder::new()
+                .add_plugin(raystage_engine::stages::CorePlugin)
                 .add_plugin(raystage_shapes::SpherePlugin)
                 .add_plugin(ImagePlugin)
                 .build()
