@@ -14,9 +14,7 @@
 
 mod aabb;
 pub mod bench;
-mod buf;
 mod build;
-pub mod huge_pages;
 mod node;
 mod ray;
 pub mod rayfile;

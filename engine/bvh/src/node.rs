@@ -3,9 +3,10 @@
 //! copied into leaf order.
 
 use glam::Vec3;
+use raystage_core::PageBuf;
+use raystage_core::simd::Isa;
 
 use crate::aabb::Aabb;
-use crate::buf::Buf;
 use crate::build::{BinaryTree, BuildParams, build_binary};
 use crate::stats::BvhStats;
 use crate::triangle::{BLOCK, LAST_IN_LEAF, Tri4, triangle_is_valid};
@@ -73,15 +74,15 @@ pub enum BuildError {
 #[derive(Clone, Debug)]
 pub struct TriangleBvh {
     /// Root at 0; empty when no triangle is valid.
-    /// (Both arrays are huge-page backed when large, see [`Buf`].)
-    pub(crate) nodes: Buf<Node8>,
-    pub(crate) tris: Buf<Tri4>,
+    /// (Both arrays are huge-page backed when large, see [`PageBuf`].)
+    pub(crate) nodes: PageBuf<Node8>,
+    pub(crate) tris: PageBuf<Tri4>,
     /// Triangles stored (valid input triangles).
     pub(crate) tri_count: usize,
     pub(crate) bounds: Aabb,
     /// Input triangles dropped by the validity filter.
     pub(crate) skipped: usize,
-    /// Which compiled copy of the traversal to run (detected at build time).
+    /// Which compiled copy of the traversal to run ([`Isa::current`] at build time).
     pub(crate) isa: Isa,
 }
 
@@ -140,10 +141,10 @@ impl TriangleBvh {
             },
         );
         let mut bvh = TriangleBvh {
-            nodes: Buf::with_capacity(tree.nodes.len() / 6 + 1),
+            nodes: PageBuf::with_capacity(tree.nodes.len() / 6 + 1),
             // Exactly the blocks `emit_leaf` makes (so the huge pages of
-            // `Buf` cover what is used).
-            tris: Buf::with_capacity(
+            // `PageBuf` cover what is used).
+            tris: PageBuf::with_capacity(
                 tree.nodes
                     .iter()
                     .filter(|n| n.leaf)
@@ -153,7 +154,7 @@ impl TriangleBvh {
             tri_count: tree.order.len(),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
             skipped,
-            isa: Isa::detect(),
+            isa: Isa::current(),
         };
         if !tree.nodes.is_empty() {
             let src = |i: u32| -> [[f32; 3]; 3] {
@@ -233,41 +234,5 @@ impl TriangleBvh {
     #[must_use]
     pub fn stats(&self) -> BvhStats {
         crate::stats::compute(self)
-    }
-}
-
-/// The traversal copies, by instruction set. All give bit-identical results.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Isa {
-    /// SSE2 (the x86-64 baseline) or plain scalar code on other targets.
-    Baseline,
-    /// AVX2 box test (`RAYSTAGE_BVH_NO_AVX2=1` turns it off).
-    Avx2,
-    /// The AVX2 code compiled with AVX-512 (F, VL, BW, DQ) enabled: the same
-    /// operations with 32 vector registers, so fewer spills
-    /// (`RAYSTAGE_BVH_NO_AVX512=1` turns it off).
-    Avx512,
-}
-
-impl Isa {
-    fn detect() -> Isa {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::is_x86_feature_detected as has;
-            let off = |v: &str| std::env::var_os(v).is_some();
-            if off("RAYSTAGE_BVH_NO_AVX2") || !has!("avx2") {
-                return Isa::Baseline;
-            }
-            if off("RAYSTAGE_BVH_NO_AVX512")
-                || !(has!("avx512f") && has!("avx512vl") && has!("avx512bw") && has!("avx512dq"))
-            {
-                return Isa::Avx2;
-            }
-            Isa::Avx512
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            Isa::Baseline
-        }
     }
 }

@@ -9,13 +9,13 @@
 use std::mem::MaybeUninit;
 
 use crate::build::MAX_DEPTH;
-#[cfg(target_arch = "x86_64")]
-use crate::node::Isa;
 use crate::node::{LEAF_BIT, Node8, TriangleBvh, WIDTH};
 use crate::ray::{PreparedRay, Ray};
 #[cfg(target_arch = "x86_64")]
 use crate::triangle::RAY_AXES;
 use crate::triangle::{BLOCK, intersect4};
+#[cfg(target_arch = "x86_64")]
+use raystage_core::simd::Isa;
 
 /// A closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,11 +95,11 @@ impl TriangleBvh {
         #[cfg(target_arch = "x86_64")]
         match self.isa {
             // SAFETY: `isa` is `Avx2` or `Avx512` only when the CPU reports
-            // those features (`Isa::detect`).
+            // those features (`Isa::current`).
             Isa::Avx2 => return unsafe { self.dispatch_avx2::<ANY, COUNT>(ray, t_max, c) },
             // SAFETY: as above.
             Isa::Avx512 => return unsafe { self.dispatch_avx512::<ANY, COUNT>(ray, t_max, c) },
-            Isa::Baseline => {}
+            Isa::Base => {}
         }
         let r = PreparedRay::new(ray);
         #[cfg(target_arch = "x86_64")]

@@ -394,6 +394,8 @@ pub fn intersect_triangle(
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[cfg(target_arch = "x86_64")]
+    use raystage_core::simd::Isa;
 
     /// The SIMD block test agrees bit for bit with the lane-by-lane test,
     /// including shared edges and vertices (small integer grids make many
@@ -446,18 +448,14 @@ mod tests {
             };
             assert_eq!(bits(a), bits(b), "iteration {it}");
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: AVX2 was detected just above.
+            if Isa::supported() >= Isa::Avx2 {
+                // SAFETY: the CPU has AVX2 (`Isa::supported`).
                 let c = unsafe { block_test_avx2(&r, &blk, t_max) };
                 assert_eq!(bits(c), bits(b), "iteration {it} (AVX)");
             }
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-                && std::arch::is_x86_feature_detected!("avx512bw")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-            {
-                // SAFETY: AVX-512 F/VL/BW/DQ (which imply AVX2) were detected just above.
+            if Isa::supported() == Isa::Avx512 {
+                // SAFETY: the CPU has AVX-512 F/VL/BW/DQ, which imply AVX2 (`Isa::supported`).
                 let c = unsafe { block_test_avx512(&r, &blk, t_max) };
                 assert_eq!(bits(c), bits(b), "iteration {it} (AVX-512)");
             }

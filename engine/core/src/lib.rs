@@ -6,7 +6,9 @@
 //! - the plugin-facing traits [`ShapeSet`] and [`Texture`];
 //! - the engine's own components: [`Camera`], [`Light`], [`Surface`], [`Name`] and the
 //!   per-scene [`RenderSettings`];
-//! - deterministic random numbers keyed by (seed, pixel, sample, dimension): [`SampleStream`].
+//! - deterministic random numbers keyed by (seed, pixel, sample, dimension): [`SampleStream`];
+//! - the machinery of fast loops: one run-time instruction-set choice ([`simd`]) and one
+//!   huge-page array ([`PageBuf`]).
 
 pub mod aabb;
 pub mod bundle;
@@ -15,6 +17,7 @@ pub mod float;
 pub mod hit;
 pub mod light;
 pub mod name;
+pub mod pages;
 pub mod ray;
 pub mod sampler;
 pub mod sampling;
@@ -32,6 +35,7 @@ pub use glam::{DVec2, DVec3};
 pub use hit::{ShapeHit, SurfaceHit, SurfaceLanes, UvKind};
 pub use light::Light;
 pub use name::Name;
+pub use pages::{PageBuf, ZeroBits};
 pub use ray::Ray;
 pub use sampler::{Randomisation, SampleSet, Sampler, SamplerKind};
 pub use sampling::SampleStream;
