@@ -3,6 +3,12 @@
 //! the baseline, so no run-time dispatch), traversed with a closure. Tens to thousands of
 //! objects: one 4-wide test costs about what one scalar slab test did, and the tree is
 //! half as deep, so each ray does a third of the box work of a binary tree.
+//!
+//! Primitives may carry a group (the engine's shape table): each leaf holds its primitives
+//! as runs of one group, so a caller that dispatches per group makes one call per run
+//! ([`Bvh::traverse_groups`]), not one per primitive.
+
+use std::ops::Range;
 
 use std::mem::MaybeUninit;
 
@@ -13,8 +19,10 @@ use crate::build::{BinaryTree, BuildParams, MAX_DEPTH, build_binary};
 use crate::ray::{PreparedRay, Ray};
 
 const W: usize = 4;
-/// Child reference: a leaf (`LEAF | index into leaves`), else an inner node index.
+/// Child reference: a leaf (`LEAF | index of its first run`), else an inner node index.
 const LEAF: u32 = 1 << 31;
+/// Set in [`Run::group`] on the last run of a leaf.
+const LAST_RUN: u32 = 1 << 31;
 /// Unused lane (its box is empty, so no ray ever reaches it).
 const NONE: u32 = u32::MAX;
 
@@ -72,23 +80,47 @@ pub struct TopLevelStats {
     pub bytes_total: usize,
 }
 
-/// A BVH over primitive boxes; see [`Bvh::build`].
+/// Primitives of one group in a leaf: positions `first..end` of [`Bvh::order`].
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    /// The group, with [`LAST_RUN`] on a leaf's last run.
+    group: u32,
+    first: u32,
+    end: u32,
+}
+
+impl Run {
+    fn positions(self) -> Range<usize> {
+        self.first as usize..self.end as usize
+    }
+}
+
+/// A BVH over primitive boxes; see [`Bvh::build`] and [`Bvh::build_grouped`].
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
     /// Node 0 is the root (absent when there are no primitives).
     nodes: Vec<Node4>,
-    /// `(first, count)` into `order`.
-    leaves: Vec<(u32, u32)>,
+    /// Each leaf's runs, leaf after leaf.
+    runs: Vec<Run>,
+    /// The primitive at each position: leaf after leaf, inside a leaf by group.
     order: Vec<u32>,
     bounds: Aabb,
 }
 
 impl Bvh {
-    /// Builds over `boxes` (primitive `i` has box `boxes[i]`). Empty boxes and boxes
-    /// with a non-finite coordinate are left out: keep unbounded primitives such
-    /// as infinite planes outside the BVH (robustness.md B.8).
+    /// Builds over `boxes` (primitive `i` has box `boxes[i]`), every primitive in group 0.
+    /// Empty boxes and boxes with a non-finite coordinate are left out: keep unbounded
+    /// primitives such as infinite planes outside the BVH (robustness.md B.8).
     #[must_use]
     pub fn build(boxes: &[Aabb]) -> Bvh {
+        Self::build_grouped(boxes, |_| 0)
+    }
+
+    /// [`Bvh::build`] with primitive `i` in group `group(i)` (below 2^31): each leaf keeps
+    /// its primitives by group, in one run per group ([`Bvh::traverse_groups`]); inside a
+    /// run they keep the builder's order.
+    #[must_use]
+    pub fn build_grouped(boxes: &[Aabb], group: impl Fn(u32) -> u32) -> Bvh {
         debug_assert!(boxes.len() < u32::MAX as usize);
         let prims: Vec<u32> = (0..boxes.len() as u32)
             .filter(|&i| {
@@ -107,8 +139,8 @@ impl Bvh {
         );
         let mut bvh = Bvh {
             nodes: Vec::with_capacity(tree.nodes.len() / 2 + 1),
-            leaves: Vec::new(),
-            order: Vec::new(),
+            runs: Vec::new(),
+            order: tree.order.clone(),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
         };
         if tree.nodes.is_empty() {
@@ -116,46 +148,75 @@ impl Bvh {
         }
         bvh.nodes.push(EMPTY_NODE);
         if tree.nodes[0].leaf {
-            let leaf = bvh.leaf(&tree, 0);
+            let leaf = bvh.leaf(&tree, 0, &group);
             bvh.nodes[0].set(0, &tree.nodes[0].bounds, leaf);
         } else {
-            bvh.collapse(&tree, 0, 0);
+            bvh.collapse(&tree, 0, 0, &group);
         }
-        bvh.order = tree.order;
         bvh
     }
 
-    fn leaf(&mut self, tree: &BinaryTree, n: u32) -> u32 {
+    /// Sorts binary leaf `n`'s primitives by group (stably) and appends its runs.
+    fn leaf(&mut self, tree: &BinaryTree, n: u32, group: &impl Fn(u32) -> u32) -> u32 {
         let b = &tree.nodes[n as usize];
-        debug_assert!(b.leaf);
-        self.leaves.push((b.a, b.b));
-        LEAF | (self.leaves.len() - 1) as u32
+        debug_assert!(b.leaf && b.b > 0);
+        let (first, end) = (b.a, b.a + b.b);
+        let prims = &mut self.order[first as usize..end as usize];
+        prims.sort_by_key(|&p| group(p));
+        let start = self.runs.len();
+        for (k, &p) in prims.iter().enumerate() {
+            let (g, at) = (group(p), first + k as u32);
+            debug_assert!(g < LAST_RUN, "group {g} too large");
+            let open = self.runs.len() > start;
+            match self.runs.last_mut() {
+                Some(run) if open && run.group == g => run.end = at + 1,
+                _ => self.runs.push(Run {
+                    group: g,
+                    first: at,
+                    end: at + 1,
+                }),
+            }
+        }
+        if let Some(last) = self.runs.last_mut() {
+            last.group |= LAST_RUN;
+        }
+        LEAF | start as u32
     }
 
     /// Fills `self.nodes[out]` from binary inner node `n` and its subtree
     /// ([`BinaryTree::wide_children`] picks the four children).
-    fn collapse(&mut self, tree: &BinaryTree, n: u32, out: usize) {
+    fn collapse(&mut self, tree: &BinaryTree, n: u32, out: usize, group: &impl Fn(u32) -> u32) {
         let (kids, k) = tree.wide_children::<W>(n);
         for (lane, &c) in kids[..k].iter().enumerate() {
             let cn = tree.nodes[c as usize];
             let child = if cn.leaf {
-                self.leaf(tree, c)
+                self.leaf(tree, c, group)
             } else {
                 let idx = self.nodes.len();
                 self.nodes.push(EMPTY_NODE);
-                self.collapse(tree, c, idx);
+                self.collapse(tree, c, idx, group);
                 idx as u32
             };
             self.nodes[out].set(lane, &cn.bounds, child);
         }
     }
 
+    /// The runs of the leaf that starts at run `first`.
+    fn leaf_runs(&self, first: usize) -> impl Iterator<Item = Run> + '_ {
+        let n = self.runs[first..]
+            .iter()
+            .position(|r| r.group & LAST_RUN != 0)
+            .map_or(0, |i| i + 1);
+        self.runs[first..first + n].iter().copied()
+    }
+
     /// Structure statistics: nodes, leaves, depth, SAH cost, leaf sizes, bytes.
     #[must_use]
     pub fn stats(&self) -> TopLevelStats {
+        let leaves = self.runs.iter().filter(|r| r.group & LAST_RUN != 0).count();
         let mut st = TopLevelStats {
-            nodes: self.nodes.len() + self.leaves.len(),
-            leaves: self.leaves.len(),
+            nodes: self.nodes.len() + leaves,
+            leaves,
             ..TopLevelStats::default()
         };
         if self.nodes.is_empty() {
@@ -175,7 +236,10 @@ impl Bvh {
                 }
                 let r = n.lane_box(lane).area() / root;
                 if c & LEAF != 0 {
-                    let k = self.leaves[(c & !LEAF) as usize].1 as usize;
+                    let k: usize = self
+                        .leaf_runs((c & !LEAF) as usize)
+                        .map(|r| r.positions().len())
+                        .sum();
                     st.max_depth = st.max_depth.max(depth + 1);
                     st.sah_cost += r * k as f64;
                     if st.leaf_size_histogram.len() <= k {
@@ -188,7 +252,7 @@ impl Bvh {
             }
         }
         st.bytes_total = self.nodes.len() * std::mem::size_of::<Node4>()
-            + self.leaves.len() * 8
+            + self.runs.len() * std::mem::size_of::<Run>()
             + self.order.len() * 4;
         st
     }
@@ -211,6 +275,14 @@ impl Bvh {
         self.bounds
     }
 
+    /// The primitive at each position (leaf after leaf, inside a leaf by group): the
+    /// positions [`Bvh::traverse_groups`] hands out index it, and any array the caller keeps
+    /// in this order.
+    #[must_use]
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
     /// Closest-hit traversal. `hit(prim, t_max)` intersects primitive `prim`
     /// and returns `Some(t)` with `t <= t_max` when it hits closer; the tree
     /// then narrows to `t`. Returns the last accepted `(prim, t)`. Boxes are
@@ -223,16 +295,19 @@ impl Bvh {
         mut hit: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<(u32, f32)> {
         let mut best = None;
-        let mut closest = t_max;
-        self.walk(ray, t_max, |prim, _| {
-            if let Some(t) = hit(prim, closest) {
-                debug_assert!(t <= closest, "closure returned a farther hit");
-                if t <= closest {
-                    closest = t;
-                    best = Some((prim, t));
+        self.traverse_groups(ray, t_max, |_, run, mut closest| {
+            let mut found = None;
+            for &prim in &self.order[run] {
+                if let Some(t) = hit(prim, closest) {
+                    debug_assert!(t <= closest, "closure returned a farther hit");
+                    if t <= closest {
+                        closest = t;
+                        best = Some((prim, t));
+                        found = Some(t);
+                    }
                 }
             }
-            (closest, false)
+            found
         });
         best
     }
@@ -246,18 +321,63 @@ impl Bvh {
         t_max: f32,
         mut hit: impl FnMut(u32, f32) -> bool,
     ) -> bool {
+        self.traverse_groups_any(ray, t_max, |_, run, t| {
+            self.order[run].iter().any(|&prim| hit(prim, t))
+        })
+    }
+
+    /// Closest-hit traversal by runs: for each leaf the ray reaches, near to far, each run of
+    /// one group, `hit(group, positions, t_max)` (positions into [`Bvh::order`]) tests its
+    /// primitives and returns `Some(t)` with `t <= t_max` when one hits closer; the tree
+    /// then narrows to `t`. Returns the last accepted `t`.
+    #[inline(always)]
+    pub fn traverse_groups(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut hit: impl FnMut(u32, Range<usize>, f32) -> Option<f32>,
+    ) -> Option<f32> {
+        let mut best = None;
+        let mut closest = t_max;
+        self.walk(ray, t_max, |group, run, _| {
+            if let Some(t) = hit(group, run, closest) {
+                debug_assert!(t <= closest, "closure returned a farther hit");
+                if t <= closest {
+                    closest = t;
+                    best = Some(t);
+                }
+            }
+            (closest, false)
+        });
+        best
+    }
+
+    /// Any-hit traversal by runs (as [`Bvh::traverse_groups`]): stops at the first run for
+    /// which `hit(group, positions, t_max)` returns true, and returns whether that happened.
+    #[inline(always)]
+    pub fn traverse_groups_any(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut hit: impl FnMut(u32, Range<usize>, f32) -> bool,
+    ) -> bool {
         let mut found = false;
-        self.walk(ray, t_max, |prim, t| {
-            found = hit(prim, t);
+        self.walk(ray, t_max, |group, run, t| {
+            found = hit(group, run, t);
             (t, found)
         });
         found
     }
 
-    /// Visits leaves' primitives in near-to-far box order; `visit(prim, t_max)`
+    /// Visits leaves' runs in near-to-far box order; `visit(group, positions, t_max)`
     /// returns `(new t_max, stop)`.
     #[inline(always)]
-    fn walk(&self, ray: &Ray, t_max: f32, mut visit: impl FnMut(u32, f32) -> (f32, bool)) {
+    fn walk(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        mut visit: impl FnMut(u32, Range<usize>, f32) -> (f32, bool),
+    ) {
         if self.nodes.is_empty() || !ray.is_valid(t_max) {
             return;
         }
@@ -276,13 +396,18 @@ impl Bvh {
                 continue;
             }
             if c & LEAF != 0 {
-                let (first, count) = self.leaves[(c & !LEAF) as usize];
-                for &prim in &self.order[first as usize..(first + count) as usize] {
-                    let (t, stop) = visit(prim, closest);
+                let mut k = (c & !LEAF) as usize;
+                loop {
+                    let run = self.runs[k];
+                    let (t, stop) = visit(run.group & !LAST_RUN, run.positions(), closest);
                     closest = t;
                     if stop {
                         return;
                     }
+                    if run.group & LAST_RUN != 0 {
+                        break;
+                    }
+                    k += 1;
                 }
                 continue;
             }
@@ -395,91 +520,5 @@ impl Ray4 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The scalar slab test the 4-wide one must agree with lane by lane.
-    fn slab(r: &PreparedRay, b: &Aabb, t_max: f32) -> Option<f32> {
-        let b = [b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z];
-        let (mut t0, mut t1) = (0.0f32, t_max);
-        for a in 0..3 {
-            let tn = (b[r.near[a] as usize] - r.org[a]) * r.inv[a];
-            let tf = (b[r.far[a] as usize] - r.org[a]) * r.inv_far[a];
-            t0 = if tn > t0 { tn } else { t0 };
-            t1 = if tf < t1 { tf } else { t1 };
-        }
-        (t0 <= t1).then_some(t0)
-    }
-
-    struct Lcg(u64);
-    impl Lcg {
-        fn f(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
-
-    /// Closest and any-hit traversal over boxes-as-primitives equal brute force, for many
-    /// tree sizes (one leaf, a root of leaves, deep trees), including axis-parallel rays and
-    /// rays starting inside boxes.
-    #[test]
-    fn traversal_matches_brute_force() {
-        let mut g = Lcg(7);
-        for n in [1usize, 2, 3, 4, 5, 9, 17, 64, 300] {
-            let boxes: Vec<Aabb> = (0..n)
-                .map(|_| {
-                    let c = Vec3::new(g.f(), g.f(), g.f()) * 20.0 - 10.0;
-                    let e = Vec3::new(g.f(), g.f(), g.f()) * 2.0;
-                    Aabb::new(c - e, c + e)
-                })
-                .collect();
-            let bvh = Bvh::build(&boxes);
-            assert_eq!(bvh.len(), n);
-            for k in 0..2000 {
-                let o = Vec3::new(g.f(), g.f(), g.f()) * 30.0 - 15.0;
-                let mut d = Vec3::new(g.f(), g.f(), g.f()) * 2.0 - 1.0;
-                if k % 7 == 0 {
-                    d.x = 0.0;
-                }
-                if k % 11 == 0 {
-                    d.y = -0.0;
-                }
-                let ray = Ray::new(o, d);
-                let r = PreparedRay::new(&ray);
-                let t_max = 5.0 + 40.0 * g.f();
-                let brute = boxes
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, b)| slab(&r, b, t_max).map(|t| (t, i as u32)))
-                    .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                let got = bvh.traverse(&ray, t_max, |p, limit| {
-                    slab(&r, &boxes[p as usize], limit).filter(|&t| {
-                        // Ties go to the lower index, as brute force's order does.
-                        t < limit || p < u32::MAX
-                    })
-                });
-                assert_eq!(
-                    got.map(|g| g.1),
-                    brute.map(|b| b.0),
-                    "n {n} ray {k}: closest distance"
-                );
-                let any = bvh.traverse_any(&ray, t_max, |p, _| {
-                    slab(&r, &boxes[p as usize], t_max).is_some()
-                });
-                assert_eq!(any, brute.is_some(), "n {n} ray {k}: any hit");
-            }
-            let st = bvh.stats();
-            assert_eq!(
-                st.leaf_size_histogram
-                    .iter()
-                    .enumerate()
-                    .map(|(k, c)| k * c)
-                    .sum::<usize>(),
-                n
-            );
-        }
-    }
-}
+#[path = "top_level/tests.rs"]
+mod tests;

@@ -40,7 +40,7 @@ pub use ray::Ray;
 pub use sampler::{Randomisation, SampleSet, Sampler, SamplerKind};
 pub use sampling::SampleStream;
 pub use settings::{Occlusion, RenderSettings, SampleMethod};
-pub use shape::{BundleHits, LaneHits, Shape, ShapeSet, ShapeTable, TraversalCost};
+pub use shape::{BundleHits, LaneHits, SceneHit, Shape, ShapeSet, ShapeTable, TraversalCost};
 pub use surface::Surface;
 pub use texture::Texture;
 pub use validate::Validate;

@@ -4,8 +4,10 @@
 //! each kind in a monomorphic [`ShapeTable`] and dispatches dynamically at most once per table
 //! ([`ShapeSet`]), never per primitive.
 
+mod hits;
 mod table;
 
+pub use hits::{BundleHits, LaneHits, SceneHit};
 pub use table::ShapeTable;
 
 use crate::bundle::{DirBox, LANES, LaneMask, RayBundle, RayPacket};
@@ -227,6 +229,46 @@ pub trait ShapeSet: Send + Sync {
     /// The scene object (material slot) of `prim`.
     fn object(&self, prim: u32) -> u32;
 
+    /// Offers the primitives `prims` (in order) to `best` as table `set`: each is tested
+    /// below `next_up` of the best `t` so far (`t_max` before any hit) and replaces `best`
+    /// where [`better`] says so, exactly as one call per primitive would. Returns whether
+    /// `best` changed. The top-level BVH calls this once per leaf and table (dynamic dispatch
+    /// per group of primitives, never per primitive); the loop is compiled for each
+    /// implementation, so [`ShapeTable`]'s calls its shapes directly.
+    fn closest_among(
+        &self,
+        set: u32,
+        prims: &[u32],
+        ray: &Ray,
+        t_max: f64,
+        best: &mut Option<SceneHit>,
+    ) -> bool {
+        offer_each(self, set, prims, t_max, best, |table, p, limit| {
+            table.intersect_prim(p, ray, limit)
+        })
+    }
+
+    /// [`ShapeSet::closest_among`], counting its work ([`ShapeSet::intersect_prim_counted`]).
+    fn closest_among_counted(
+        &self,
+        set: u32,
+        prims: &[u32],
+        ray: &Ray,
+        t_max: f64,
+        best: &mut Option<SceneHit>,
+        cost: &mut TraversalCost,
+    ) -> bool {
+        offer_each(self, set, prims, t_max, best, |table, p, limit| {
+            table.intersect_prim_counted(p, ray, limit, cost)
+        })
+    }
+
+    /// Whether any of the primitives `prims` is hit with `0 < t < t_max` (one call per leaf
+    /// and table, as [`ShapeSet::closest_among`]).
+    fn occluded_among(&self, prims: &[u32], ray: &Ray, t_max: f64) -> bool {
+        prims.iter().any(|&p| self.occluded_prim(p, ray, t_max))
+    }
+
     /// Closest hit over every primitive with `t <= t_max`: `(prim, hit)`. Equal `t` goes to the
     /// lower object id. Override with a monomorphic loop (as [`ShapeTable`] does).
     fn closest(&self, ray: &Ray, t_max: f64) -> Option<(u32, ShapeHit)> {
@@ -344,107 +386,35 @@ pub trait ShapeSet: Send + Sync {
     }
 }
 
-/// Per-lane results of [`Shape::intersect_bundle`].
-#[derive(Clone, Debug, Default)]
-pub struct LaneHits {
-    /// Lane hit.
-    pub hit: LaneMask,
-    /// `t` of hit lanes.
-    pub t: [f64; LANES],
-    /// The shape's parameter of hit lanes ([`ShapeHit::param`]).
-    pub param: [crate::DVec2; LANES],
-    /// Sub-primitive of hit lanes ([`ShapeHit::sub`]).
-    pub sub: [u32; LANES],
-}
-
-impl LaneHits {
-    /// Lane `l` hits with `h`.
-    #[inline(always)]
-    pub fn set(&mut self, l: usize, h: &ShapeHit) {
-        self.hit[l] = true;
-        self.t[l] = h.t;
-        self.param[l] = h.param;
-        self.sub[l] = h.sub;
-    }
-}
-
-/// The closest hit so far of each ray of a bundle ([`ShapeSet::closest_bundle`]).
-#[derive(Clone, Debug, Default)]
-pub struct BundleHits {
-    /// Lane has a hit.
-    pub found: LaneMask,
-    /// Its `t`.
-    pub t: [f64; LANES],
-    /// Its scene object.
-    pub object: [u32; LANES],
-    /// Its table.
-    pub set: [u32; LANES],
-    /// Its primitive in the table.
-    pub prim: [u32; LANES],
-    /// The shape's parameter ([`ShapeHit::param`]).
-    pub param: [crate::DVec2; LANES],
-    /// The sub-primitive ([`ShapeHit::sub`]).
-    pub sub: [u32; LANES],
-}
-
-impl BundleHits {
-    /// Lane `l`'s hit as a [`ShapeHit`] (meaningful when `found[l]`).
-    #[inline]
-    #[must_use]
-    pub fn hit(&self, l: usize) -> ShapeHit {
-        ShapeHit {
-            t: self.t[l],
-            param: self.param[l],
-            sub: self.sub[l],
+/// The loop of [`ShapeSet::closest_among`]: `intersect(table, prim, limit)` tests one
+/// primitive below `limit`.
+#[inline(always)]
+fn offer_each<T: ShapeSet + ?Sized>(
+    table: &T,
+    set: u32,
+    prims: &[u32],
+    t_max: f64,
+    best: &mut Option<SceneHit>,
+    mut intersect: impl FnMut(&T, u32, f64) -> Option<ShapeHit>,
+) -> bool {
+    let mut won = false;
+    for &prim in prims {
+        let limit = best.map_or(t_max, |b| next_up(b.hit.t));
+        let Some(hit) = intersect(table, prim, limit) else {
+            continue;
+        };
+        let object = table.object(prim);
+        if better(hit.t, object, best.map(|b| (b.hit.t, b.object)), t_max) {
+            *best = Some(SceneHit {
+                set,
+                prim,
+                object,
+                hit,
+            });
+            won = true;
         }
     }
-
-    /// Offers hit `h` on `(set, prim, object)` to lane `l`: kept if `(t, object)` is less than
-    /// the lane's best (with `t < t_max` for the first).
-    #[inline(always)]
-    pub fn offer(&mut self, l: usize, t_max: f64, set: u32, prim: u32, object: u32, h: &ShapeHit) {
-        let key = self.found[l].then(|| (self.t[l], self.object[l]));
-        if better(h.t, object, key, t_max) {
-            self.found[l] = true;
-            self.t[l] = h.t;
-            self.object[l] = object;
-            self.set[l] = set;
-            self.prim[l] = prim;
-            self.param[l] = h.param;
-            self.sub[l] = h.sub;
-        }
-    }
-
-    /// Merges one primitive's lane hits (branch-free, so it vectorises): the same as
-    /// [`BundleHits::offer`] lane by lane for the `active` hit lanes.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub fn merge(
-        &mut self,
-        hits: &LaneHits,
-        active: &LaneMask,
-        t_max: f64,
-        set: u32,
-        prim: u32,
-        object: u32,
-    ) {
-        for l in 0..LANES {
-            let t = hits.t[l];
-            let wins = if self.found[l] {
-                t < self.t[l] || (t == self.t[l] && object < self.object[l])
-            } else {
-                t < t_max
-            };
-            let take = hits.hit[l] & active[l] & wins;
-            self.found[l] |= take;
-            self.t[l] = if take { t } else { self.t[l] };
-            self.object[l] = if take { object } else { self.object[l] };
-            self.set[l] = if take { set } else { self.set[l] };
-            self.prim[l] = if take { prim } else { self.prim[l] };
-            self.param[l] = if take { hits.param[l] } else { self.param[l] };
-            self.sub[l] = if take { hits.sub[l] } else { self.sub[l] };
-        }
-    }
+    won
 }
 
 /// The per-ray default of the batched closest-hit queries: each `active` lane `l < len`

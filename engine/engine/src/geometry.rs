@@ -5,42 +5,52 @@ mod batched;
 
 pub use batched::TableCull;
 
+pub use raystage_core::SceneHit;
 use raystage_core::shape::{better, next_up};
-use raystage_core::{Ray, ShapeHit, ShapeSet, SurfaceHit, TraversalCost};
-
-/// A hit in the scene: which table, which primitive, and the shape's own hit record.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SceneHit {
-    /// Index of the shape table.
-    pub set: u32,
-    /// Primitive inside the table.
-    pub prim: u32,
-    /// Scene object the primitive belongs to.
-    pub object: u32,
-    /// The shape's hit.
-    pub hit: ShapeHit,
-}
+use raystage_core::{Ray, ShapeSet, SurfaceHit, TraversalCost};
 
 /// The scene's geometry for ray queries; built by the link stage from the shape tables.
 /// Without a top-level BVH every query scans every table (fastest for a handful of objects);
 /// [`SceneGeometry::build_top_level`] adds one over the bounded primitives, and unbounded ones
-/// (infinite planes) stay outside it.
+/// (infinite planes) stay outside it. Every query calls a table once for a group of its
+/// primitives (a whole table, or a top-level leaf's primitives of that table), never once
+/// per primitive.
 pub struct SceneGeometry {
     sets: Vec<Box<dyn ShapeSet>>,
     top: Option<TopLevel>,
+    /// `0, 1, 2, ...` up to the longest table: a whole table as a primitive list.
+    all: Vec<u32>,
+}
+
+/// Primitives `start..end` of a primitive list, all of table `set`.
+#[derive(Clone, Copy, Debug)]
+struct Group {
+    set: u32,
+    start: u32,
+    end: u32,
+}
+
+impl Group {
+    #[inline]
+    fn of<'a>(&self, prims: &'a [u32]) -> &'a [u32] {
+        &prims[self.start as usize..self.end as usize]
+    }
 }
 
 struct TopLevel {
+    /// Over the bounded primitives, grouped by table: each leaf is one run per table.
     bvh: raystage_bvh::Bvh,
-    /// `[table, primitive, object]` of each BVH primitive (the object stored so that a
-    /// candidate costs one virtual call, not two).
-    refs: Vec<[u32; 3]>,
-    /// Every unbounded primitive (the counted queries test them one by one).
-    unbounded: Vec<(u32, u32)>,
+    /// The table's primitive at each BVH position ([`raystage_bvh::Bvh::order`]), so a run
+    /// is a slice of it.
+    prims: Vec<u32>,
+    /// Unbounded primitives, table by table (in table and primitive order).
+    unbounded_prims: Vec<u32>,
+    /// Every table's unbounded primitives (the counted queries test them so).
+    unbounded: Vec<Group>,
     /// Tables with no bounded primitive (planes): queried whole, one virtual call each.
     unbounded_sets: Vec<u32>,
-    /// Unbounded primitives of the other tables.
-    unbounded_rest: Vec<(u32, u32)>,
+    /// The unbounded primitives of the other tables.
+    unbounded_rest: Vec<Group>,
 }
 
 /// What building the top-level BVH did.
@@ -95,32 +105,50 @@ impl SceneGeometry {
     /// Geometry over these tables (in table order).
     #[must_use]
     pub fn new(sets: Vec<Box<dyn ShapeSet>>) -> Self {
-        Self { sets, top: None }
+        let longest = sets.iter().map(|s| s.len()).max().unwrap_or(0);
+        Self {
+            sets,
+            top: None,
+            all: (0..longest as u32).collect(),
+        }
     }
 
     /// Builds the top-level BVH over every bounded primitive.
     pub fn build_top_level(&mut self) -> TopLevelSummary {
         let start = std::time::Instant::now();
+        // `(table, primitive)` of each BVH primitive.
         let mut refs = Vec::new();
+        let mut unbounded_prims = Vec::new();
         let mut unbounded = Vec::new();
         let mut boxes = Vec::new();
         for (si, set) in self.sets.iter().enumerate() {
+            let first = unbounded_prims.len() as u32;
             for p in 0..set.len() as u32 {
                 match set.bounds(p) {
                     Some(b) if !b.is_empty() && b.min.is_finite() && b.max.is_finite() => {
-                        refs.push([si as u32, p, set.object(p)]);
+                        refs.push((si as u32, p));
                         boxes.push(b);
                     }
-                    _ => unbounded.push((si as u32, p)),
+                    _ => unbounded_prims.push(p),
                 }
             }
+            let end = unbounded_prims.len() as u32;
+            if end > first {
+                unbounded.push(Group {
+                    set: si as u32,
+                    start: first,
+                    end,
+                });
+            }
         }
-        let bvh = raystage_bvh::Bvh::build(&conservative_boxes(&boxes));
+        let bvh =
+            raystage_bvh::Bvh::build_grouped(&conservative_boxes(&boxes), |i| refs[i as usize].0);
+        let prims = bvh.order().iter().map(|&i| refs[i as usize].1).collect();
         let build_seconds = start.elapsed().as_secs_f64();
         let st = bvh.stats();
         let summary = TopLevelSummary {
             bounded: refs.len(),
-            unbounded: unbounded.len(),
+            unbounded: unbounded_prims.len(),
             build_seconds,
             nodes: st.nodes,
             leaves: st.leaves,
@@ -129,21 +157,17 @@ impl SceneGeometry {
             leaf_sizes: st.leaf_size_histogram,
             bytes: st.bytes_total,
         };
-        let whole = |s: u32| {
-            let n = self.sets[s as usize].len();
-            unbounded.iter().filter(|u| u.0 == s).count() == n
-        };
-        let mut unbounded_sets: Vec<u32> = unbounded.iter().map(|u| u.0).collect();
-        unbounded_sets.dedup();
-        unbounded_sets.retain(|&s| whole(s));
-        let unbounded_rest = unbounded
+        let whole = |g: &Group| (g.end - g.start) as usize == self.sets[g.set as usize].len();
+        let unbounded_sets = unbounded
             .iter()
-            .copied()
-            .filter(|u| !unbounded_sets.contains(&u.0))
+            .filter(|g| whole(g))
+            .map(|g| g.set)
             .collect();
+        let unbounded_rest = unbounded.iter().copied().filter(|g| !whole(g)).collect();
         self.top = Some(TopLevel {
             bvh,
-            refs,
+            prims,
+            unbounded_prims,
             unbounded,
             unbounded_sets,
             unbounded_rest,
@@ -249,61 +273,17 @@ impl SceneGeometry {
     /// unbounded primitives, then the BVH, starting from `best`.
     #[inline]
     fn closest_top_rest(&self, top: &TopLevel, ray: &Ray, t_max: f64, best: &mut Option<SceneHit>) {
-        for &(s, p) in &top.unbounded_rest {
-            let object = self.sets[s as usize].object(p);
-            self.offer(s, p, object, ray, t_max, best);
+        for g in &top.unbounded_rest {
+            let set = &self.sets[g.set as usize];
+            set.closest_among(g.set, g.of(&top.unbounded_prims), ray, t_max, best);
         }
         let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
         let start = best.map_or(t_max, |b| b.hit.t);
-        top.bvh.traverse(&r32, up32(start), |i, _| {
-            let [s, p, object] = top.refs[i as usize];
-            self.offer(s, p, object, ray, t_max, best)
+        top.bvh.traverse_groups(&r32, up32(start), |s, run, _| {
+            self.sets[s as usize]
+                .closest_among(s, &top.prims[run], ray, t_max, best)
                 .then(|| up32(best.map_or(t_max, |b| b.hit.t)))
         });
-    }
-
-    /// Tests one primitive; replaces `best` and returns true if it is closer.
-    #[inline]
-    fn offer(
-        &self,
-        s: u32,
-        p: u32,
-        object: u32,
-        ray: &Ray,
-        t_max: f64,
-        best: &mut Option<SceneHit>,
-    ) -> bool {
-        self.offer_with(s, p, object, t_max, best, |set, limit| {
-            set.intersect_prim(p, ray, limit)
-        })
-    }
-
-    /// [`SceneGeometry::offer`] with the primitive test given (plain or counted).
-    #[inline]
-    fn offer_with(
-        &self,
-        s: u32,
-        p: u32,
-        object: u32,
-        t_max: f64,
-        best: &mut Option<SceneHit>,
-        intersect: impl FnOnce(&dyn ShapeSet, f64) -> Option<ShapeHit>,
-    ) -> bool {
-        let set = &*self.sets[s as usize];
-        let limit = best.map_or(t_max, |b| next_up(b.hit.t));
-        let Some(h) = intersect(set, limit) else {
-            return false;
-        };
-        let win = better(h.t, object, best.map(|b| (b.hit.t, b.object)), t_max);
-        if win {
-            *best = Some(SceneHit {
-                set: s,
-                prim: p,
-                object,
-                hit: h,
-            });
-        }
-        win
     }
 
     /// [`SceneGeometry::closest`] that counts the work: top-level BVH candidates and what each
@@ -319,30 +299,26 @@ impl SceneGeometry {
             return None;
         }
         let mut best: Option<SceneHit> = None;
-        let offer = |s: u32, p: u32, best: &mut Option<SceneHit>, cost: &mut TraversalCost| {
-            let object = self.sets[s as usize].object(p);
-            self.offer_with(s, p, object, t_max, best, |set, limit| {
-                set.intersect_prim_counted(p, ray, limit, cost)
-            })
+        let offer = |s: u32, prims: &[u32], best: &mut Option<SceneHit>, cost: &mut _| {
+            self.sets[s as usize].closest_among_counted(s, prims, ray, t_max, best, cost)
         };
         match &self.top {
             Some(top) => {
-                for &(s, p) in &top.unbounded {
-                    offer(s, p, &mut best, cost);
+                for g in &top.unbounded {
+                    offer(g.set, g.of(&top.unbounded_prims), &mut best, cost);
                 }
                 let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
                 let start = best.map_or(t_max, |b| b.hit.t);
-                top.bvh.traverse(&r32, up32(start), |i, _| {
-                    cost.bvh_nodes += 1; // the top level counts the leaf entries it reaches
-                    let [s, p, _] = top.refs[i as usize];
-                    offer(s, p, &mut best, cost).then(|| up32(best.map_or(t_max, |b| b.hit.t)))
+                top.bvh.traverse_groups(&r32, up32(start), |s, run, _| {
+                    let prims = &top.prims[run];
+                    // The top level counts the leaf entries it reaches.
+                    cost.bvh_nodes += prims.len() as u64;
+                    offer(s, prims, &mut best, cost).then(|| up32(best.map_or(t_max, |b| b.hit.t)))
                 });
             }
             None => {
                 for (s, set) in self.sets.iter().enumerate() {
-                    for p in 0..set.len() as u32 {
-                        offer(s as u32, p, &mut best, cost);
-                    }
+                    offer(s as u32, &self.all[..set.len()], &mut best, cost);
                 }
             }
         }
@@ -381,17 +357,14 @@ impl SceneGeometry {
     /// unbounded primitives, then the BVH.
     #[inline]
     fn occluded_top_rest(&self, top: &TopLevel, ray: &Ray, t_max: f64) -> bool {
-        if top
-            .unbounded_rest
-            .iter()
-            .any(|&(s, p)| self.sets[s as usize].occluded_prim(p, ray, t_max))
-        {
+        if top.unbounded_rest.iter().any(|g| {
+            self.sets[g.set as usize].occluded_among(g.of(&top.unbounded_prims), ray, t_max)
+        }) {
             return true;
         }
         let r32 = raystage_bvh::Ray::new(ray.origin.as_vec3(), ray.dir.as_vec3());
-        top.bvh.traverse_any(&r32, up32(t_max), |i, _| {
-            let [s, p, _] = top.refs[i as usize];
-            self.sets[s as usize].occluded_prim(p, ray, t_max)
+        top.bvh.traverse_groups_any(&r32, up32(t_max), |s, run, _| {
+            self.sets[s as usize].occluded_among(&top.prims[run], ray, t_max)
         })
     }
 

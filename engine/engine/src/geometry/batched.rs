@@ -9,34 +9,6 @@ use raystage_core::{
 
 use super::{SceneGeometry, SceneHit};
 
-impl SceneHit {
-    /// Lane `l`'s hit of a bundle query, if it has one.
-    #[inline]
-    #[must_use]
-    pub fn from_lane(hits: &BundleHits, l: usize) -> Option<Self> {
-        hits.found[l].then(|| Self {
-            set: hits.set[l],
-            prim: hits.prim[l],
-            object: hits.object[l],
-            hit: hits.hit(l),
-        })
-    }
-
-    /// Writes the hit (or its absence) into lane `l` of `hits`.
-    #[inline]
-    pub fn to_lane(hit: &Option<Self>, hits: &mut BundleHits, l: usize) {
-        hits.found[l] = hit.is_some();
-        if let Some(h) = hit {
-            hits.t[l] = h.hit.t;
-            hits.object[l] = h.object;
-            hits.set[l] = h.set;
-            hits.prim[l] = h.prim;
-            hits.param[l] = h.hit.param;
-            hits.sub[l] = h.hit.sub;
-        }
-    }
-}
-
 /// Shape tables a group of rays skips ([`SceneGeometry::cone_cull`]): bit `i` for table `i`
 /// (tables past 64 are never culled).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
