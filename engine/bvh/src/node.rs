@@ -236,3 +236,20 @@ impl TriangleBvh {
         crate::stats::compute(self)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The traversal copy is the one the process-wide rule picks (`RAYSTAGE_ISA` caps it),
+    /// so CI's forced runs traverse with the base copy.
+    #[test]
+    fn a_bvh_traverses_with_the_current_isa() {
+        let positions = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let bvh = TriangleBvh::build(&positions, &[[0, 1, 2]]).expect("one triangle");
+        assert_eq!(bvh.isa, Isa::current());
+        if std::env::var("RAYSTAGE_ISA").as_deref() == Ok("sse2") {
+            assert_eq!(bvh.isa, Isa::Base);
+        }
+    }
+}

@@ -116,9 +116,12 @@ impl Bvh {
         Self::build_grouped(boxes, |_| 0)
     }
 
-    /// [`Bvh::build`] with primitive `i` in group `group(i)` (below 2^31): each leaf keeps
-    /// its primitives by group, in one run per group ([`Bvh::traverse_groups`]); inside a
-    /// run they keep the builder's order.
+    /// [`Bvh::build`] with primitive `i` in group `group(i)`: each leaf keeps its primitives
+    /// by group, in one run per group ([`Bvh::traverse_groups`]); inside a run they keep the
+    /// builder's order.
+    ///
+    /// # Panics
+    /// If a group is not below 2^31.
     #[must_use]
     pub fn build_grouped(boxes: &[Aabb], group: impl Fn(u32) -> u32) -> Bvh {
         debug_assert!(boxes.len() < u32::MAX as usize);
@@ -128,7 +131,7 @@ impl Bvh {
                 !b.is_empty() && b.is_finite()
             })
             .collect();
-        let tree = build_binary(
+        let mut tree = build_binary(
             boxes,
             prims,
             BuildParams {
@@ -140,7 +143,7 @@ impl Bvh {
         let mut bvh = Bvh {
             nodes: Vec::with_capacity(tree.nodes.len() / 2 + 1),
             runs: Vec::new(),
-            order: tree.order.clone(),
+            order: std::mem::take(&mut tree.order),
             bounds: tree.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds),
         };
         if tree.nodes.is_empty() {
@@ -166,7 +169,7 @@ impl Bvh {
         let start = self.runs.len();
         for (k, &p) in prims.iter().enumerate() {
             let (g, at) = (group(p), first + k as u32);
-            debug_assert!(g < LAST_RUN, "group {g} too large");
+            assert!(g < LAST_RUN, "group {g} is not below 2^31");
             let open = self.runs.len() > start;
             match self.runs.last_mut() {
                 Some(run) if open && run.group == g => run.end = at + 1,

@@ -387,3 +387,6 @@ impl SceneGeometry {
         self.sets[hit.set as usize].surface(hit.prim, ray, &hit.hit)
     }
 }
+
+#[cfg(test)]
+mod tests;
