@@ -98,7 +98,7 @@ fn lambert_world(cam: Camera, light: DVec3) -> hecs::World {
     world.spawn((cam,));
     world.spawn((Light {
         position: light,
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));
@@ -263,7 +263,7 @@ fn soft_shadow_behind_an_edge_converges_to_the_closed_form() {
         world.spawn((cam,));
         world.spawn((Light {
             position: DVec3::new(0.0, 0.0, h),
-            radius: r,
+            half_size: r,
             color: DVec3::ONE,
             intensity: 1.0,
         },));

@@ -116,7 +116,7 @@ fn plans_of_nine_scenes_match_what_each_needs() {
 fn build_bvh_runs_once_there_are_enough_objects() {
     let dir = scratch("debugging-bvh");
     let mut text =
-        String::from("Scene(version: 1, settings: (width: 64, height: 48), entities: [\n");
+        String::from("Scene(version: 2, settings: (width: 64, height: 48), entities: [\n");
     text.push_str("{ \"Camera\": (origin: (0, -12, 3), direction: (0, 1, -0.2)) },\n{ \"Light\": (position: (0, -10, 10)) },\n");
     for i in 0..20 {
         let (x, y) = (f64::from(i % 5) * 2.0 - 4.0, f64::from(i / 5) * 2.0);

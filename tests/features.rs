@@ -237,7 +237,7 @@ fn soft_shadow_penumbra_is_between_umbra_and_light_and_adapts() {
     w.spawn((top_camera(3.0),));
     w.spawn((Light {
         position: DVec3::new(0.0, 0.0, 10.0),
-        radius: 1.0,
+        half_size: 1.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));
@@ -331,7 +331,7 @@ fn glass_over_checker(floor_unlit: bool, glass: Option<Surface>) -> World {
     },));
     w.spawn((Light {
         position: DVec3::new(-3.0, -5.0, 8.0),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));
@@ -366,8 +366,8 @@ fn transparent_index_one_sphere_is_invisible() {
     // Opacity 1, index 1: light passes straight through; the image is the scene without it.
     let scene_with = |glass: bool| {
         let surface = Surface {
-            opacity: 1.0,
-            refraction: 1.0,
+            transmission: 1.0,
+            ior: 1.0,
             ..Surface::default()
         };
         let w = glass_over_checker(true, glass.then_some(surface));
@@ -389,8 +389,8 @@ fn transparent_index_one_sphere_is_invisible() {
 fn refraction_bends_and_total_internal_reflection_stays_finite() {
     for ior in [1.5, 100.0] {
         let surface = Surface {
-            opacity: 0.9,
-            refraction: ior,
+            transmission: 0.9,
+            ior,
             ..Surface::default()
         };
         let w = glass_over_checker(false, Some(surface));

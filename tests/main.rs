@@ -10,4 +10,5 @@ mod legacy;
 mod plan;
 mod robustness;
 mod ron_errors;
+mod ron_versions;
 mod shading;

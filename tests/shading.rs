@@ -57,7 +57,7 @@ fn lambert_plane_brightness_is_the_cosine_without_falloff() {
     let theta = 60f64.to_radians();
     world.spawn((Light {
         position: DVec3::new(1e4 * theta.sin(), 0.0, 1e4 * theta.cos()),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));
@@ -90,7 +90,7 @@ fn shadow_and_full_bright_and_ambient() {
     },));
     world.spawn((Light {
         position: DVec3::new(0.0, 0.0, 100.0),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));

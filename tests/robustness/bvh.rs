@@ -231,7 +231,7 @@ fn case_31_garbage_geometry_is_rejected_with_a_message() {
             }
             Err(msg) => {
                 rejected += 1;
-                assert!(!msg.is_empty());
+                assert!(!msg.message.is_empty());
             }
         }
     }

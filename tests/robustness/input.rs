@@ -23,7 +23,7 @@ fn load_ron(text: &str) -> Result<raystage_engine::scene_file::LoadedScene, Scen
 /// A one-entity RON scene; the entity is on line 5.
 fn ron_entity(entity: &str) -> String {
     format!(
-        "Scene(\n    version: 1,\n    settings: (width: 8, height: 8),\n    entities: [\n        {entity},\n    ],\n)\n"
+        "Scene(\n    version: 2,\n    settings: (width: 8, height: 8),\n    entities: [\n        {entity},\n    ],\n)\n"
     )
 }
 
@@ -229,13 +229,13 @@ fn case_49_extreme_values_render_without_nan() {
     },));
     w.spawn((Light {
         position: DVec3::new(1.0, -3.0, 5.0),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1e30,
     },));
     w.spawn((Light {
         position: DVec3::splat(1e18),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));
@@ -270,7 +270,7 @@ fn case_50_zero_radius_light_with_soft_shadows_is_a_point_light() {
         },));
         w.spawn((Light {
             position: DVec3::new(1.0, -2.0, 5.0),
-            radius: 0.0,
+            half_size: 0.0,
             color: DVec3::ONE,
             intensity: 1.0,
         },));
@@ -309,7 +309,7 @@ fn case_51_tiny_far_light() {
             },));
             w.spawn((Light {
                 position: DVec3::new(0.3, -0.2, 1.0).normalize() * dist,
-                radius,
+                half_size: radius,
                 color: DVec3::ONE,
                 intensity: 1.0,
             },));
@@ -358,7 +358,7 @@ fn case_52_shading_point_inside_or_at_the_light() {
         },));
         w.spawn((Light {
             position: pos,
-            radius,
+            half_size: radius,
             color: DVec3::ONE,
             intensity: 1.0,
         },));
@@ -394,7 +394,7 @@ fn case_53_non_finite_samples_never_reach_the_film() {
     for x in [-1.0, 1.0] {
         w.spawn((Light {
             position: DVec3::new(x, 0.0, 5.0),
-            radius: 0.0,
+            half_size: 0.0,
             color: DVec3::ONE,
             intensity: f64::MAX,
         },));

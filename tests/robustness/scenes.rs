@@ -186,7 +186,7 @@ fn scene_hundred_thousand_copies_of_one_triangle() {
     },));
     w.spawn((raystage_core::Light {
         position: DVec3::new(0.0, 0.0, 10.0),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));
@@ -224,7 +224,7 @@ fn scene_million_copies_of_one_triangle_in_a_mesh() {
     },));
     w.spawn((raystage_core::Light {
         position: DVec3::new(0.0, 0.0, 10.0),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));

@@ -11,8 +11,8 @@ use super::*;
 fn glass(ior: f64, reflection: f64) -> Surface {
     Surface {
         reflection,
-        opacity: 1.0,
-        refraction: ior,
+        transmission: 1.0,
+        ior,
         unlit: false,
     }
 }
@@ -43,7 +43,7 @@ fn glass_scene(ior: f64, reflection: f64) -> World {
     },));
     w.spawn((Light {
         position: DVec3::new(-3.0, -5.0, 8.0),
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));

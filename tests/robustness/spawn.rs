@@ -259,7 +259,7 @@ fn case_05_shadow_ray_to_a_light_on_a_surface_is_not_blocked_by_it() {
     },));
     w.spawn((Light {
         position: light,
-        radius: 0.0,
+        half_size: 0.0,
         color: DVec3::ONE,
         intensity: 1.0,
     },));

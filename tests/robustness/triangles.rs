@@ -235,7 +235,7 @@ fn case_13_degenerate_triangles_are_rejected_not_nan() {
     for v in bad {
         let t = tri(v);
         let err = t.validate().expect_err("degenerate triangle accepted");
-        assert!(err.contains("zero area"), "{err}");
+        assert!(err.message.contains("zero area"), "{err}");
         let mut w = World::new();
         w.spawn((camera(),));
         w.spawn((t,));
@@ -253,7 +253,7 @@ fn case_14_nan_and_inf_vertices_are_rejected() {
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let t = tri([DVec3::new(bad, 0.0, 0.0), DVec3::X, DVec3::Y]);
         let err = t.validate().expect_err("non-finite vertex accepted");
-        assert!(err.contains("finite"), "{err}");
+        assert!(err.message.contains("finite"), "{err}");
     }
 }
 
@@ -346,5 +346,5 @@ fn case_17_huge_coordinates() {
     }
     let t = tri([DVec3::new(1e30, 0.0, 0.0), DVec3::X, DVec3::Y]);
     let err = t.validate().expect_err("1e30 accepted");
-    assert!(err.contains("1e18"), "{err}");
+    assert!(err.message.contains("1e18"), "{err}");
 }

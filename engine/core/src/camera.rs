@@ -115,9 +115,17 @@ impl CameraBasis {
 }
 
 impl crate::Validate for Camera {
-    fn validate(&self) -> Result<(), String> {
-        crate::validate::check_point("camera origin", self.origin)?;
-        self.try_basis(1, 1).map(|_| ()).map_err(|e| e.to_string())
+    fn validate(&self) -> Result<(), crate::Invalid> {
+        use crate::validate::InField;
+        crate::validate::check_point("camera origin", self.origin).in_field("origin")?;
+        self.try_basis(1, 1).map(|_| ()).map_err(|e| {
+            let field = match e {
+                CameraError::Direction => "direction",
+                CameraError::Zoom => "zoom",
+                CameraError::Origin => "origin",
+            };
+            crate::Invalid::field(field, e.to_string())
+        })
     }
 }
 

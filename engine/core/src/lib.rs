@@ -39,7 +39,7 @@ pub use settings::{Occlusion, RenderSettings, SampleMethod};
 pub use shape::{BundleHits, LaneHits, Shape, ShapeSet, ShapeTable, TraversalCost};
 pub use surface::Surface;
 pub use texture::Texture;
-pub use validate::Validate;
+pub use validate::{InField, Invalid, Validate};
 
 /// Linear RGB colour. Values outside [0, 1] are legal until output (the legacy sky leaves it).
 pub type Rgb = DVec3;

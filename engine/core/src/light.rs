@@ -5,20 +5,21 @@ use serde::{Deserialize, Serialize};
 
 /// Light component. Lights are never seen, only sampled.
 ///
-/// `radius` is the half-size of the **cube** that soft-shadow samples are drawn from (0: a
-/// point light). Lambert shading without distance falloff, scaled by `color * intensity`.
+/// `half_size` is the half edge length of the **cube** that soft-shadow samples are drawn from
+/// (0: a point light; scene version 1 and the legacy format call it `radius`). Lambert shading
+/// without distance falloff, scaled by `color * intensity`.
 ///
 /// ```ron
-/// { "Light": (position: (0, -15, 15), radius: 1, color: (1, 1, 1), intensity: 0.9) }
+/// { "Light": (position: (0, -15, 15), half_size: 1, color: (1, 1, 1), intensity: 0.9) }
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Light {
     /// Centre.
     pub position: DVec3,
-    /// Half-size of the sampling cube; 0 for a point light.
+    /// Half edge length of the sampling cube; 0 for a point light.
     #[serde(default)]
-    pub radius: f64,
+    pub half_size: f64,
     /// Colour.
     #[serde(default = "white")]
     pub color: DVec3,
@@ -35,11 +36,11 @@ fn one() -> f64 {
 }
 
 impl crate::Validate for Light {
-    fn validate(&self) -> Result<(), String> {
-        use crate::validate::{check_color, check_non_negative, check_point};
-        check_point("light position", self.position)?;
-        check_non_negative("light radius", self.radius)?;
-        check_color("light color", self.color)?;
-        check_non_negative("light intensity", self.intensity)
+    fn validate(&self) -> Result<(), crate::Invalid> {
+        use crate::validate::{InField, check_color, check_non_negative, check_point};
+        check_point("light position", self.position).in_field("position")?;
+        check_non_negative("light half_size", self.half_size).in_field("half_size")?;
+        check_color("light color", self.color).in_field("color")?;
+        check_non_negative("light intensity", self.intensity).in_field("intensity")
     }
 }

@@ -62,7 +62,7 @@ pub struct RenderSettings {
     pub recursion: u32,
     /// Added to every lit hit before the lights.
     pub ambient: DVec3,
-    /// Sample cube lights for soft shadows (only where some light has a radius).
+    /// Sample cube lights for soft shadows (only where some light has a `half_size` > 0).
     pub soft_shadows: bool,
     /// Ambient occlusion, when present.
     pub occlusion: Option<Occlusion>,

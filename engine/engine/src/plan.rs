@@ -22,7 +22,7 @@ pub struct PlanEntry {
     /// Why it runs (needs met) or why not (the first need not met).
     pub reason: String,
     /// Work inside the stage that is switched on or off for this scene (`soft shadows: off
-    /// (no light has a radius)`).
+    /// (no light has a half_size > 0)`).
     pub details: Vec<String>,
 }
 

@@ -10,8 +10,16 @@ use serde::de::DeserializeOwned;
 /// Adds a deserialised component to an entity under construction.
 pub type Insert = Box<dyn FnOnce(&mut EntityBuilder) + Send>;
 
-type DeserializeFn =
-    fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>;
+type DeserializeFn = fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, ComponentError>;
+
+/// Why a component value could not be read.
+#[derive(Debug)]
+pub enum ComponentError {
+    /// It does not parse as the component (syntax, unknown field, wrong type).
+    Parse(erased_serde::Error),
+    /// It parses, and [`Validate`] rejects it.
+    Invalid(raystage_core::Invalid),
+}
 type SerializeFn = fn(&World, Entity) -> Option<Result<String, ron::Error>>;
 
 /// One registered component type.
@@ -35,7 +43,7 @@ impl ComponentEntry {
     pub fn deserialize(
         &self,
         de: &mut dyn erased_serde::Deserializer<'_>,
-    ) -> Result<Insert, erased_serde::Error> {
+    ) -> Result<Insert, ComponentError> {
         (self.deserialize)(de)
     }
 
@@ -59,16 +67,12 @@ pub struct ComponentRegistry {
     order: Vec<&'static str>,
 }
 
-fn deserialize_as<T>(
-    de: &mut dyn erased_serde::Deserializer<'_>,
-) -> Result<Insert, erased_serde::Error>
+fn deserialize_as<T>(de: &mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, ComponentError>
 where
     T: DeserializeOwned + Validate + Send + Sync + 'static,
 {
-    let value: T = erased_serde::deserialize(de)?;
-    value
-        .validate()
-        .map_err(<erased_serde::Error as serde::de::Error>::custom)?;
+    let value: T = erased_serde::deserialize(de).map_err(ComponentError::Parse)?;
+    value.validate().map_err(ComponentError::Invalid)?;
     Ok(Box::new(move |b: &mut EntityBuilder| {
         b.add(value);
     }))

@@ -1,9 +1,16 @@
-//! RON scene files: `Scene(version: 1, settings: (...), entities: [{ "Name": value, ... }])`.
+//! RON scene files: `Scene(version: 2, settings: (...), entities: [{ "Name": value, ... }])`.
 //!
 //! Components are looked up by name in the [`ComponentRegistry`] while the file is parsed, so
-//! every error (syntax, unknown component, unknown field, wrong type, invalid value) carries
-//! the line and column where the parser stood.
+//! every error (syntax, unknown component, unknown field, wrong type) carries the line and
+//! column where the parser stood; an invalid value points at its field.
+//!
+//! Version 1 files still load: their renamed fields ([`v1::RENAMED`]) are read under the new
+//! names, and the loaded scene carries a deprecation warning.
 
+mod locate;
+pub mod v1;
+
+use std::cell::Cell;
 use std::fmt;
 use std::path::Path;
 
@@ -13,8 +20,11 @@ use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
 
 use crate::{ComponentRegistry, SceneError};
 
-/// The scene-file format version this build reads and writes.
-pub const SCENE_VERSION: u32 = 1;
+/// The scene-file format version this build writes.
+pub const SCENE_VERSION: u32 = 2;
+
+/// The oldest version this build still reads (with a deprecation warning).
+pub const OLDEST_VERSION: u32 = 1;
 
 /// A loaded scene.
 pub struct LoadedScene {
@@ -22,6 +32,33 @@ pub struct LoadedScene {
     pub world: World,
     /// The `settings` block.
     pub settings: RenderSettings,
+    /// The file's `version`.
+    pub version: u32,
+    /// Things the user should know that did not stop loading (a deprecated version), one line
+    /// each, without a `warning:` label or the file name: the caller adds those.
+    pub warnings: Vec<String>,
+}
+
+/// The one-line note a version-1 file loads with.
+#[must_use]
+pub fn version_1_note(path: &Path) -> String {
+    let renamed: Vec<String> = v1::RENAMED
+        .iter()
+        .map(|(c, old, new)| format!("{c} `{old}` is `{new}`"))
+        .collect();
+    format!(
+        "scene version 1 is deprecated (read with its old names: {}); \
+         rewrite it as version 2 with `raystage convert {} -o NEW.ron`",
+        renamed.join(", "),
+        path.display()
+    )
+}
+
+/// A validation failure seen while parsing: which component, which field.
+#[derive(Clone, Copy)]
+struct Fault {
+    component: &'static str,
+    field: &'static str,
 }
 
 /// Parses RON scene text. `path` is used in messages only.
@@ -31,15 +68,27 @@ pub fn load(
     registry: &ComponentRegistry,
 ) -> Result<LoadedScene, SceneError> {
     let mut world = World::new();
+    let fault = Cell::new(None);
     let mut de = ron::de::Deserializer::from_str(text).map_err(|e| spanned(path, e))?;
-    let settings = SceneSeed {
+    let (settings, version) = SceneSeed {
         registry,
         world: &mut world,
+        fault: &fault,
     }
     .deserialize(&mut de)
-    .map_err(|e| positioned(path, text, &de, e))?;
-    de.end().map_err(|e| positioned(path, text, &de, e))?;
-    Ok(LoadedScene { world, settings })
+    .map_err(|e| positioned(path, text, &de, e, fault.get()))?;
+    de.end().map_err(|e| positioned(path, text, &de, e, None))?;
+    let warnings = if version < SCENE_VERSION {
+        vec![version_1_note(path)]
+    } else {
+        Vec::new()
+    };
+    Ok(LoadedScene {
+        world,
+        settings,
+        version,
+        warnings,
+    })
 }
 
 fn spanned(path: &Path, e: ron::error::SpannedError) -> SceneError {
@@ -56,11 +105,23 @@ fn positioned(
     text: &str,
     de: &ron::de::Deserializer<'_>,
     e: ron::Error,
+    fault: Option<Fault>,
 ) -> SceneError {
-    // The deserializer's remaining input tells where parsing stopped. Settings are checked
-    // once their whole block is read, so point at the block's `settings:` key instead.
+    // The deserializer's remaining input tells where parsing stopped. Values are checked
+    // once they are read whole, so point at the field at fault (or the block's `settings:`
+    // key) instead of the end of the value.
     let mut consumed = text.len() - de.remainder().len();
-    if e.to_string().contains("invalid settings")
+    if let Some(f) = fault {
+        // A version-1 file spells a renamed field the old way.
+        let spellings = [Some(f.field), v1::old_name(f.component, f.field)];
+        if let Some(at) = spellings
+            .into_iter()
+            .flatten()
+            .find_map(|name| locate::field_in_component(text, consumed, f.component, name))
+        {
+            consumed = at;
+        }
+    } else if e.to_string().contains("invalid settings")
         && let Some(at) = find_key(&text[..consumed.min(text.len())], "settings")
     {
         consumed = at;
@@ -113,19 +174,20 @@ fn describe(e: &ron::Error) -> String {
 struct SceneSeed<'a> {
     registry: &'a ComponentRegistry,
     world: &'a mut World,
+    fault: &'a Cell<Option<Fault>>,
 }
 
 impl<'de> DeserializeSeed<'de> for SceneSeed<'_> {
-    type Value = RenderSettings;
+    type Value = (RenderSettings, u32);
     fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         d.deserialize_struct("Scene", &["version", "settings", "entities"], self)
     }
 }
 
 impl<'de> Visitor<'de> for SceneSeed<'_> {
-    type Value = RenderSettings;
+    type Value = (RenderSettings, u32);
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("a scene: Scene(version: 1, settings: (...), entities: [...])")
+        f.write_str("a scene: Scene(version: 2, settings: (...), entities: [...])")
     }
 
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
@@ -136,9 +198,10 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
             match key.as_str() {
                 "version" => {
                     let v: u32 = map.next_value()?;
-                    if v != SCENE_VERSION {
+                    if !(OLDEST_VERSION..=SCENE_VERSION).contains(&v) {
                         return Err(de::Error::custom(format!(
-                            "scene version {v} is not supported; this raystage reads version {SCENE_VERSION}"
+                            "scene version {v} is not supported; this raystage reads versions \
+                             {OLDEST_VERSION} to {SCENE_VERSION} and writes {SCENE_VERSION}"
                         )));
                     }
                     version = Some(v);
@@ -150,13 +213,17 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
                     settings = Some(value);
                 }
                 "entities" => {
-                    if version.is_none() {
-                        return Err(de::Error::custom(
-                            "`version: 1` must come before `entities` (it says how to read them)",
-                        ));
-                    }
+                    let Some(version) = version else {
+                        return Err(de::Error::custom(format!(
+                            "`version: {SCENE_VERSION}` must come before `entities` (it says how to read them)"
+                        )));
+                    };
                     map.next_value_seed(EntitiesSeed {
-                        registry: self.registry,
+                        ctx: Ctx {
+                            registry: self.registry,
+                            version,
+                            fault: self.fault,
+                        },
                         world: self.world,
                     })?;
                     entities = true;
@@ -168,13 +235,15 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
                 }
             }
         }
-        if version.is_none() {
-            return Err(de::Error::custom("missing `version: 1` in `Scene`"));
-        }
+        let Some(version) = version else {
+            return Err(de::Error::custom(format!(
+                "missing `version: {SCENE_VERSION}` in `Scene`"
+            )));
+        };
         if !entities {
             return Err(de::Error::custom("missing `entities: [...]` in `Scene`"));
         }
-        Ok(settings.unwrap_or_default())
+        Ok((settings.unwrap_or_default(), version))
     }
 }
 
@@ -197,8 +266,18 @@ impl<'de> de::Deserialize<'de> for Ident {
     }
 }
 
-struct EntitiesSeed<'a> {
+/// What reading an entity needs to know.
+#[derive(Clone, Copy)]
+struct Ctx<'a> {
     registry: &'a ComponentRegistry,
+    /// The file's format version.
+    version: u32,
+    /// Set when a component fails validation, for [`positioned`].
+    fault: &'a Cell<Option<Fault>>,
+}
+
+struct EntitiesSeed<'a> {
+    ctx: Ctx<'a>,
     world: &'a mut World,
 }
 
@@ -215,9 +294,7 @@ impl<'de> Visitor<'de> for EntitiesSeed<'_> {
         f.write_str("a list of entities: [{ \"Component\": (...), ... }, ...]")
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
-        while let Some(mut builder) = seq.next_element_seed(EntitySeed {
-            registry: self.registry,
-        })? {
+        while let Some(mut builder) = seq.next_element_seed(EntitySeed { ctx: self.ctx })? {
             self.world.spawn(builder.build());
         }
         Ok(())
@@ -225,7 +302,7 @@ impl<'de> Visitor<'de> for EntitiesSeed<'_> {
 }
 
 struct EntitySeed<'a> {
-    registry: &'a ComponentRegistry,
+    ctx: Ctx<'a>,
 }
 
 impl<'de> DeserializeSeed<'de> for EntitySeed<'_> {
@@ -244,15 +321,21 @@ impl<'de> Visitor<'de> for EntitySeed<'_> {
         let mut builder = EntityBuilder::new();
         let mut seen: Vec<String> = Vec::new();
         while let Some(name) = map.next_key::<String>()? {
-            let Some(entry) = self.registry.get(&name) else {
-                return Err(de::Error::custom(unknown_component(&name, self.registry)));
+            let Some(entry) = self.ctx.registry.get(&name) else {
+                return Err(de::Error::custom(unknown_component(
+                    &name,
+                    self.ctx.registry,
+                )));
             };
             if seen.contains(&name) {
                 return Err(de::Error::custom(format!(
                     "component `{name}` appears twice in one entity"
                 )));
             }
-            let insert = map.next_value_seed(ComponentSeed { entry })?;
+            let insert = map.next_value_seed(ComponentSeed {
+                entry,
+                ctx: self.ctx,
+            })?;
             insert(&mut builder);
             seen.push(name);
         }
@@ -262,16 +345,49 @@ impl<'de> Visitor<'de> for EntitySeed<'_> {
 
 struct ComponentSeed<'a> {
     entry: &'a crate::registry::ComponentEntry,
+    ctx: Ctx<'a>,
 }
 
 impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
     type Value = crate::registry::Insert;
     fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
-        let mut erased = <dyn erased_serde::Deserializer<'de>>::erase(d);
-        self.entry
-            .deserialize(&mut erased)
-            .map_err(|e| de::Error::custom(format!("in `{}`: {e}", self.entry.name)))
+        use crate::registry::ComponentError;
+        let name = self.entry.name;
+        // Version 1 spelt some fields differently ([`v1::RENAMED`]).
+        let read = if self.ctx.version < 2 && v1::has_renames(name) {
+            let mut erased =
+                <dyn erased_serde::Deserializer<'de>>::erase(v1::Renaming::new(d, name));
+            self.entry.deserialize(&mut erased)
+        } else {
+            let mut erased = <dyn erased_serde::Deserializer<'de>>::erase(d);
+            self.entry.deserialize(&mut erased)
+        };
+        read.map_err(|e| match e {
+            ComponentError::Parse(e) => {
+                let e = e.to_string();
+                de::Error::custom(format!("in `{name}`: {e}{}", renamed_hint(name, &e)))
+            }
+            ComponentError::Invalid(invalid) => {
+                if let Some(field) = invalid.field {
+                    self.ctx.fault.set(Some(Fault {
+                        component: name,
+                        field,
+                    }));
+                }
+                de::Error::custom(format!("in `{name}`: {}", invalid.message))
+            }
+        })
     }
+}
+
+/// For an unknown-field error naming a field that version 2 renamed: the new name.
+fn renamed_hint(component: &str, message: &str) -> String {
+    v1::RENAMED
+        .iter()
+        .filter(|(c, _, _)| *c == component)
+        .find(|(_, old, _)| message.contains(&format!("field named `{old}`")))
+        .map(|(_, old, new)| format!(" (scene version 2 renamed `{old}` to `{new}`)"))
+        .unwrap_or_default()
 }
 
 fn unknown_component(name: &str, registry: &ComponentRegistry) -> String {

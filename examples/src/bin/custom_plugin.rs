@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use raystage_core::validate::{check_color, check_positive};
+use raystage_core::validate::{InField, Invalid, check_color, check_positive};
 use raystage_core::{Rgb, SurfaceHit, Texture, Validate};
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
@@ -36,10 +36,10 @@ struct Stripes {
 }
 
 impl Validate for Stripes {
-    fn validate(&self) -> Result<(), String> {
-        check_color("stripes color", self.color)?;
-        check_color("stripes color2", self.color2)?;
-        check_positive("stripes width", self.width)
+    fn validate(&self) -> Result<(), Invalid> {
+        check_color("stripes color", self.color).in_field("color")?;
+        check_color("stripes color2", self.color2).in_field("color2")?;
+        check_positive("stripes width", self.width).in_field("width")
     }
 }
 
@@ -87,7 +87,7 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 /// Uses the new component next to built-in ones and the other plugins' `Torus` and `Marble`.
 const SCENE: &str = r#"
 Scene(
-    version: 1,
+    version: 2,
     settings: (width: 320, height: 240, supersample: 2, recursion: 1, ambient: (0.1, 0.1, 0.1)),
     entities: [
         { "Camera": (origin: (0, -6, 2.5), direction: (0, 1, -0.3), zoom: 0.9) },

@@ -2,7 +2,7 @@
 
 use std::f64::consts::TAU;
 
-use raystage_core::validate::{check_color, check_non_negative, check_positive};
+use raystage_core::validate::{InField, Invalid, check_color, check_non_negative, check_positive};
 use raystage_core::{DVec3, Rgb, SurfaceHit, Texture, Validate};
 use serde::{Deserialize, Serialize};
 
@@ -57,15 +57,18 @@ fn six() -> u32 {
 }
 
 impl Validate for Marble {
-    fn validate(&self) -> Result<(), String> {
-        check_color("marble color", self.color)?;
-        check_color("marble color2", self.color2)?;
-        check_positive("marble scale", self.scale)?;
-        check_non_negative("marble turbulence", self.turbulence)?;
+    fn validate(&self) -> Result<(), Invalid> {
+        check_color("marble color", self.color).in_field("color")?;
+        check_color("marble color2", self.color2).in_field("color2")?;
+        check_positive("marble scale", self.scale).in_field("scale")?;
+        check_non_negative("marble turbulence", self.turbulence).in_field("turbulence")?;
         if !(1..=MAX_OCTAVES).contains(&self.octaves) {
-            return Err(format!(
-                "marble octaves must be in 1..={MAX_OCTAVES}, got {}",
-                self.octaves
+            return Err(Invalid::field(
+                "octaves",
+                format!(
+                    "marble octaves must be in 1..={MAX_OCTAVES}, got {}",
+                    self.octaves
+                ),
             ));
         }
         Ok(())
@@ -211,7 +214,7 @@ mod tests {
     #[test]
     fn validation_errors() {
         assert!(marble(0).validate().is_ok());
-        let err = |m: Marble| m.validate().unwrap_err();
+        let err = |m: Marble| m.validate().unwrap_err().message;
         assert!(
             err(Marble {
                 scale: 0.0,

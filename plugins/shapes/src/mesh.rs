@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use raystage_bvh::{BvhStats, TriangleBvh};
 use raystage_core::float::gamma;
-use raystage_core::validate::check_point;
+use raystage_core::validate::{InField, Invalid, check_point};
 use raystage_core::{
     Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, ShapeTable, SurfaceHit, UvKind, Validate,
 };
@@ -56,19 +56,22 @@ fn yes() -> bool {
 }
 
 impl Validate for Mesh {
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Invalid> {
         if self.path.is_empty() {
-            return Err("mesh path must name an OBJ file".into());
+            return Err(Invalid::field("path", "mesh path must name an OBJ file"));
         }
-        check_point("mesh scale", self.scale)?;
+        check_point("mesh scale", self.scale).in_field("scale")?;
         if self.scale.cmpeq(DVec3::ZERO).any() {
-            return Err(format!(
-                "mesh scale must be non-zero on every axis, got {}",
-                self.scale
+            return Err(Invalid::field(
+                "scale",
+                format!(
+                    "mesh scale must be non-zero on every axis, got {}",
+                    self.scale
+                ),
             ));
         }
-        check_point("mesh rotate", self.rotate)?;
-        check_point("mesh translate", self.translate)
+        check_point("mesh rotate", self.rotate).in_field("rotate")?;
+        check_point("mesh translate", self.translate).in_field("translate")
     }
 }
 

@@ -1,7 +1,7 @@
 //! Infinite planes. They have no bounds, so they stay outside any BVH.
 
 use raystage_core::float::gamma;
-use raystage_core::validate::check_point;
+use raystage_core::validate::{InField, Invalid, check_point};
 use raystage_core::{
     BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket, Shape,
     ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
@@ -25,11 +25,11 @@ pub struct Plane {
 }
 
 impl Validate for Plane {
-    fn validate(&self) -> Result<(), String> {
-        check_point("plane point", self.point)?;
-        check_point("plane normal", self.normal)?;
+    fn validate(&self) -> Result<(), Invalid> {
+        check_point("plane point", self.point).in_field("point")?;
+        check_point("plane normal", self.normal).in_field("normal")?;
         if self.normal.try_normalize().is_none() {
-            return Err("plane normal must be non-zero".into());
+            return Err(Invalid::field("normal", "plane normal must be non-zero"));
         }
         Ok(())
     }

@@ -13,7 +13,7 @@
 use raystage_core::float::difference_of_products;
 
 use crate::plane::PlaneShape;
-use raystage_core::validate::check_point;
+use raystage_core::validate::{InField, Invalid, check_point};
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, Validate};
 use raystage_engine::{
     BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
@@ -46,8 +46,8 @@ pub struct Polygon {
 }
 
 impl Validate for Polygon {
-    fn validate(&self) -> Result<(), String> {
-        PolygonShape::try_new(self).map(|_| ())
+    fn validate(&self) -> Result<(), Invalid> {
+        PolygonShape::try_new(self).map(|_| ()).in_field("vertices")
     }
 }
 
@@ -347,6 +347,7 @@ mod tests {
                 vertices: pts.iter().map(|&(x, y, z)| DVec3::new(x, y, z)).collect(),
             }
             .validate()
+            .map_err(|e| e.message)
         };
         assert!(
             v(&[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0)])

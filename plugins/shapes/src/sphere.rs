@@ -2,7 +2,7 @@
 //! error bounds (pbrt-v4).
 
 use raystage_core::float::gamma;
-use raystage_core::validate::{check_point, check_positive};
+use raystage_core::validate::{InField, Invalid, check_point, check_positive};
 use raystage_core::{
     Aabb, BundleHits, DVec2, DVec3, DirBox, LANES, LaneHits, LaneMask, Ray, RayBundle, RayPacket,
     Shape, ShapeHit, SurfaceHit, SurfaceLanes, UvKind, Validate,
@@ -28,9 +28,9 @@ pub struct Sphere {
 }
 
 impl Validate for Sphere {
-    fn validate(&self) -> Result<(), String> {
-        check_point("sphere center", self.center)?;
-        check_positive("sphere radius", self.radius)
+    fn validate(&self) -> Result<(), Invalid> {
+        check_point("sphere center", self.center).in_field("center")?;
+        check_positive("sphere radius", self.radius).in_field("radius")
     }
 }
 

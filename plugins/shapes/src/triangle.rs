@@ -3,7 +3,7 @@
 //! error bound, and the legacy normal and barycentric texture coordinates.
 
 use raystage_core::float::{difference_of_products, gamma};
-use raystage_core::validate::check_point;
+use raystage_core::validate::{Invalid, check_point};
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
     BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
@@ -83,8 +83,18 @@ mod three_opt {
 }
 
 impl Validate for Triangle {
-    fn validate(&self) -> Result<(), String> {
-        TriangleShape::try_new(self).map(|_| ())
+    fn validate(&self) -> Result<(), Invalid> {
+        TriangleShape::try_new(self).map(|_| ()).map_err(|m| {
+            // try_new checks the vertices before the uvs: if they pass without uvs, the uvs
+            // are at fault.
+            let no_uvs = Triangle { uvs: None, ..*self };
+            let field = if TriangleShape::try_new(&no_uvs).is_ok() {
+                "uvs"
+            } else {
+                "vertices"
+            };
+            Invalid::field(field, m)
+        })
     }
 }
 
@@ -369,6 +379,7 @@ mod tests {
                 uvs: None,
             }
             .validate()
+            .map_err(|e| e.message)
         };
         let err = v([DVec3::ZERO, DVec3::X, DVec3::X * 2.0]).unwrap_err();
         assert!(err.contains("zero area"), "{err}");
@@ -384,7 +395,13 @@ mod tests {
             vertices: [DVec3::ZERO, DVec3::X, DVec3::Y],
             uvs: Some([DVec2::ZERO, DVec2::ONE, DVec2::NAN]),
         };
-        assert!(bad_uv.validate().is_err());
+        assert_eq!(bad_uv.validate().unwrap_err().field, Some("uvs"));
+        let flat = Triangle {
+            vertices: [DVec3::ZERO, DVec3::X, DVec3::X],
+            ..bad_uv
+        };
+        // The vertices are checked first: a degenerate triangle blames them, not its uvs.
+        assert_eq!(flat.validate().unwrap_err().field, Some("vertices"));
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The legacy checker: 3-D parity on planes and other shapes, angular cells on spheres.
 
-use raystage_core::validate::{check_color, check_positive};
+use raystage_core::validate::{InField, Invalid, check_color, check_positive};
 use raystage_core::{
     LANES, LaneMask, Lanes3, Rgb, SurfaceHit, SurfaceLanes, Texture, UvKind, Validate,
 };
@@ -34,10 +34,10 @@ fn one() -> f64 {
 }
 
 impl Validate for Checker {
-    fn validate(&self) -> Result<(), String> {
-        check_color("checker color", self.color)?;
-        check_color("checker color2", self.color2)?;
-        check_positive("checker scale", self.scale)
+    fn validate(&self) -> Result<(), Invalid> {
+        check_color("checker color", self.color).in_field("color")?;
+        check_color("checker color2", self.color2).in_field("color2")?;
+        check_positive("checker scale", self.scale).in_field("scale")
     }
 }
 

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use raystage_core::validate::check_positive;
+use raystage_core::validate::{InField, Invalid, check_positive};
 use raystage_core::{Rgb, SurfaceHit, Texture, UvKind, Validate};
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
@@ -47,11 +47,11 @@ fn one() -> f64 {
 }
 
 impl Validate for Image {
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Invalid> {
         if self.path.trim().is_empty() {
-            return Err("image path must not be empty".into());
+            return Err(Invalid::field("path", "image path must not be empty"));
         }
-        check_positive("image scale", self.scale)
+        check_positive("image scale", self.scale).in_field("scale")
     }
 }
 
@@ -462,7 +462,7 @@ mod tests {
         };
         let scene = |path: &str| {
             format!(
-                "Scene(version: 1, settings: (width: 4, height: 4), entities: [\
+                "Scene(version: 2, settings: (width: 4, height: 4), entities: [\
                  {{ \"Camera\": (origin: (0, -5, 1), direction: (0, 1, 0), zoom: 1) }},\
                  {{ \"Sphere\": (center: (0, 0, 0), radius: 1), \"Image\": (path: \"{path}\") }},\
                  {{ \"Sphere\": (center: (3, 0, 0), radius: 1), \"Image\": (path: \"{path}\") }}])"

@@ -1,6 +1,6 @@
 //! A constant colour. Folded into the material at link time: no per-hit lookup.
 
-use raystage_core::validate::check_color;
+use raystage_core::validate::{InField, Invalid, check_color};
 use raystage_core::{Rgb, Validate};
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
@@ -21,8 +21,8 @@ pub struct Solid {
 }
 
 impl Validate for Solid {
-    fn validate(&self) -> Result<(), String> {
-        check_color("solid color", self.color)
+    fn validate(&self) -> Result<(), Invalid> {
+        check_color("solid color", self.color).in_field("color")
     }
 }
 

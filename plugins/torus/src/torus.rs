@@ -39,7 +39,7 @@
 use std::f64::consts::TAU;
 
 use raystage_core::float::gamma;
-use raystage_core::validate::{check_point, check_positive};
+use raystage_core::validate::{InField, Invalid, check_point, check_positive};
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use serde::{Deserialize, Serialize};
 
@@ -73,22 +73,25 @@ pub struct Torus {
 }
 
 impl Validate for Torus {
-    fn validate(&self) -> Result<(), String> {
-        check_point("torus center", self.center)?;
-        check_point("torus axis", self.axis)?;
+    fn validate(&self) -> Result<(), Invalid> {
+        check_point("torus center", self.center).in_field("center")?;
+        check_point("torus axis", self.axis).in_field("axis")?;
         if self.axis.length_squared() == 0.0 || self.axis.try_normalize().is_none() {
-            return Err(format!(
-                "torus axis must be a non-zero vector, got {}",
-                self.axis
+            return Err(Invalid::field(
+                "axis",
+                format!("torus axis must be a non-zero vector, got {}", self.axis),
             ));
         }
-        check_positive("torus major", self.major)?;
-        check_positive("torus minor", self.minor)?;
+        check_positive("torus major", self.major).in_field("major")?;
+        check_positive("torus minor", self.minor).in_field("minor")?;
         if !(self.minor < self.major) {
-            return Err(format!(
-                "torus minor ({}) must be smaller than major ({}): a spindle or horn torus \
+            return Err(Invalid::field(
+                "minor",
+                format!(
+                    "torus minor ({}) must be smaller than major ({}): a spindle or horn torus \
                  (minor >= major) is not supported",
-                self.minor, self.major
+                    self.minor, self.major
+                ),
             ));
         }
         Ok(())
@@ -321,7 +324,7 @@ mod tests {
     #[test]
     fn validation_names_the_problem() {
         assert!(torus(2.0, 0.5).validate().is_ok());
-        let err = |t: Torus| t.validate().unwrap_err();
+        let err = |t: Torus| t.validate().unwrap_err().message;
         assert!(err(torus(1.0, 1.0)).contains("smaller than major"));
         assert!(err(torus(1.0, 0.0)).contains("minor"));
         assert!(err(torus(f64::NAN, 0.5)).contains("major"));

@@ -182,8 +182,9 @@ fn object(o: &LegacyObject, scene_dir: &Path) -> Option<(EntityBuilder, Option<S
     let mut note = None;
     let surface = Surface {
         reflection: o.reflection,
-        opacity: o.opacity,
-        refraction: o.refraction,
+        // The legacy names: `opacity:` is the transmitted fraction, `refraction:` the index.
+        transmission: o.opacity,
+        ior: o.refraction,
         unlit: o.full_bright(),
     };
     if surface.unlit {
@@ -193,13 +194,13 @@ fn object(o: &LegacyObject, scene_dir: &Path) -> Option<(EntityBuilder, Option<S
         ObjectKind::Light => {
             b.add(Light {
                 position: v3(o.origin),
-                radius: o.radius,
+                half_size: o.radius,
                 color: v3(o.color),
                 intensity: o.light_intensity(),
             });
             if o.radius != 0.0 {
                 note = Some(
-                    "radius: is the half-size of the cube soft-shadow samples come from.".into(),
+                    "radius: became half_size: the half edge of the cube soft-shadow samples come from.".into(),
                 );
             }
             return Some((b, note));

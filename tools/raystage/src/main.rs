@@ -76,11 +76,12 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
-    /// Convert a legacy .nic scene to a RON world.
+    /// Convert a legacy .nic scene, or a RON scene of an older version, to a current RON world.
     Convert {
-        /// Legacy scene.
+        /// Legacy or RON scene.
         input: PathBuf,
-        /// RON file to write (default: beside the input, with extension .ron).
+        /// RON file to write (default for a .nic input: beside it, with extension .ron; a RON
+        /// input needs it).
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
@@ -149,9 +150,19 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Convert { input, output } => {
-            let out = output.unwrap_or_else(|| input.with_extension("ron"));
             let e = engine();
-            let text = raystage::scene_load::convert_legacy(&input, &out, &e)?;
+            let is_ron = input.extension().is_some_and(|x| x == "ron");
+            anyhow::ensure!(
+                !is_ron || output.is_some(),
+                "converting {} rewrites it without its comments: name the output with -o",
+                input.display()
+            );
+            let out = output.unwrap_or_else(|| input.with_extension("ron"));
+            let text = if is_ron {
+                raystage::scene_load::convert_ron(&input, &out, &e)?
+            } else {
+                raystage::scene_load::convert_legacy(&input, &out, &e)?
+            };
             raystage_engine::output::write_atomic(&out, text.as_bytes())
                 .map_err(anyhow::Error::msg)?;
             println!("wrote {}", out.display());

@@ -42,7 +42,8 @@ impl SceneFormat {
 pub struct Loaded {
     /// The format it was read as.
     pub format: Option<SceneFormat>,
-    /// Warnings to show the user (legacy files: ignored lines, properties with no effect).
+    /// Warnings to show the user (legacy files: ignored lines, properties with no effect;
+    /// RON files: a deprecated version).
     pub warnings: Vec<String>,
     /// Legacy `output:` log: the render appends the primitive count and render time to it.
     pub log_file: Option<PathBuf>,
@@ -85,9 +86,15 @@ pub fn load_scene(engine: &mut Engine, path: &Path) -> Result<Loaded> {
         ..Loaded::default()
     };
     match format {
-        SceneFormat::Ron => engine
-            .load_scene_str(&text, path)
-            .map_err(|e| anyhow::anyhow!(crate::diagnostics::render_scene_error(&e, &text)))?,
+        SceneFormat::Ron => {
+            let scene = read_ron(engine, path, &text)?;
+            loaded.warnings = scene
+                .warnings
+                .iter()
+                .map(|w| format!("warning: {}: {w}", path.display()))
+                .collect();
+            engine.set_scene(scene.world, scene.settings, Some(path));
+        }
         SceneFormat::Legacy => {
             let scene = parse_legacy(path)?;
             loaded.warnings = scene.warnings.iter().map(ToString::to_string).collect();
@@ -98,6 +105,46 @@ pub fn load_scene(engine: &mut Engine, path: &Path) -> Result<Loaded> {
         }
     }
     Ok(loaded)
+}
+
+fn read_ron(
+    engine: &Engine,
+    path: &Path,
+    text: &str,
+) -> Result<raystage_engine::scene_file::LoadedScene> {
+    raystage_engine::scene_file::load(text, path, engine.registry())
+        .map_err(|e| anyhow::anyhow!(crate::diagnostics::render_scene_error(&e, text)))
+}
+
+/// Rewrites a RON scene of any version this build reads as the current version, for a file
+/// at `out`. Comments are not carried over; image and mesh paths stay as written, so `out`
+/// must be beside `input` when the scene has any.
+pub fn convert_ron(input: &Path, out: &Path, engine: &Engine) -> Result<String> {
+    let text = read_text(input)?;
+    let scene = read_ron(engine, input, &text)?;
+    let in_dir = input.parent().unwrap_or(Path::new(""));
+    let out_dir = out.parent().unwrap_or(Path::new(""));
+    anyhow::ensure!(
+        out_dir == in_dir
+            || !scene.world.iter().any(|e| {
+                e.has::<raystage_textures::Image>() || e.has::<raystage_shapes::Mesh>()
+            }),
+        "write the converted file beside {} (it references files by relative path)",
+        input.display()
+    );
+    let header = format!(
+        "{} as scene version {} (by `raystage convert`)",
+        input.display(),
+        raystage_engine::scene_file::SCENE_VERSION
+    );
+    raystage_engine::scene_file::write(
+        &scene.world,
+        &scene.settings,
+        engine.registry(),
+        &header,
+        &[],
+    )
+    .map_err(|e| anyhow::anyhow!("cannot write RON: {e}"))
 }
 
 /// Converts a legacy scene to RON text for a file at `out` (image paths relative to it).

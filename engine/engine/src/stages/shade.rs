@@ -69,10 +69,10 @@ impl Features {
     ) -> Self {
         let depth = settings.recursion > 0;
         Self {
-            // As the original: silently off unless some light has a radius.
-            soft_shadows: settings.soft_shadows && lights.iter().any(|l| l.radius != 0.0),
+            // As the original: silently off unless some light has a half_size.
+            soft_shadows: settings.soft_shadows && lights.iter().any(|l| l.half_size != 0.0),
             occlusion: settings.occlusion.is_some(),
-            refraction: depth && surfaces.iter().any(|s| s.opacity > 0.0),
+            refraction: depth && surfaces.iter().any(|s| s.transmission > 0.0),
             reflection: depth && surfaces.iter().any(|s| s.reflection > 0.0),
             lights: !lights.is_empty(),
             forced_light_samples: false,
@@ -112,7 +112,7 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
             } else if !p.settings.soft_shadows {
                 " (soft_shadows is false: one shadow ray per light)".into()
             } else {
-                " (no light has a radius: one shadow ray per light)".into()
+                " (no light has a half_size > 0: one shadow ray per light)".into()
             }
         ),
         format!(
@@ -134,7 +134,7 @@ fn details(p: &PlanInput<'_>) -> Vec<String> {
             } else if p.settings.recursion == 0 {
                 " (recursion is 0)"
             } else {
-                " (no object has opacity > 0)"
+                " (no object has transmission > 0)"
             }
         ),
         format!(
@@ -471,12 +471,11 @@ impl Shader<'_> {
             st.counters.reflection_rays += 1;
             col += self.cast(&spawn(s, r), depth - 1, st) * (surface.reflection * 0.75);
         }
-        if depth > 0 && self.features.refraction && surface.opacity > 0.0 && st.take_ray() {
-            let t =
-                refract(d, s.n, surface.refraction).unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
+        if depth > 0 && self.features.refraction && surface.transmission > 0.0 && st.take_ray() {
+            let t = refract(d, s.n, surface.ior).unwrap_or_else(|| d - 2.0 * d.dot(s.n) * s.n);
             st.counters.refraction_rays += 1;
             let through = self.cast(&spawn(s, t), depth - 1, st);
-            col = (1.0 - surface.opacity) * col + surface.opacity * through;
+            col = (1.0 - surface.transmission) * col + surface.transmission * through;
         }
         if self.features.occlusion && !surface.unlit {
             col *= 0.5 + self.occlusion(s, d, st) / 2.0;
@@ -502,7 +501,7 @@ impl Shader<'_> {
     fn light_target(light: &Light, random: bool, st: &mut SampleState<'_>) -> DVec3 {
         if random {
             let u = DVec3::from_array(st.rng.get().next_3d());
-            light_point(light.position, light.radius, u)
+            light_point(light.position, light.half_size, u)
         } else {
             light.position
         }

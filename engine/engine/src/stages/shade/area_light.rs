@@ -44,7 +44,7 @@ impl Shader<'_> {
                 offset_ray_origin(s.p, s.p_error, s.n, -s.n),
             ],
             position: light.position,
-            radius: light.radius,
+            radius: light.half_size,
             random: soft,
         };
         let mut lanes = LightLanes::new(&setup);
