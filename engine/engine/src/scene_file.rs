@@ -344,14 +344,14 @@ impl<'de> Visitor<'de> for EntitySeed<'_> {
 }
 
 struct ComponentSeed<'a> {
-    entry: &'a crate::registry::ComponentEntry,
+    entry: &'a raystage_pipeline::Entry<raystage_pipeline::ComponentEntry>,
     ctx: Ctx<'a>,
 }
 
 impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
-    type Value = crate::registry::Insert;
+    type Value = raystage_pipeline::Insert;
     fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
-        use crate::registry::ComponentError;
+        use raystage_pipeline::ComponentError;
         let name = self.entry.name;
         // Version 1 spelt some fields differently ([`v1::RENAMED`]).
         let read = if self.ctx.version < 2 && v1::has_renames(name) {
@@ -367,14 +367,14 @@ impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
                 let e = e.to_string();
                 de::Error::custom(format!("in `{name}`: {e}{}", renamed_hint(name, &e)))
             }
-            ComponentError::Invalid(invalid) => {
-                if let Some(field) = invalid.field {
+            ComponentError::Invalid { field, message } => {
+                if let Some(field) = field {
                     self.ctx.fault.set(Some(Fault {
                         component: name,
                         field,
                     }));
                 }
-                de::Error::custom(format!("in `{name}`: {}", invalid.message))
+                de::Error::custom(format!("in `{name}`: {message}"))
             }
         })
     }

@@ -6,8 +6,9 @@ use raystage_core::float::{difference_of_products, gamma};
 use raystage_core::validate::{Invalid, check_point};
 use raystage_core::{Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, UvKind, Validate};
 use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Need, Phase, Plugin, Stage, StageContext, StageError,
+    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, Stage, StageContext, StageError,
 };
+use raystage_engine::{RegisterComponents as _, Render, SceneTables, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 /// Triangle component: three vertices and optional per-vertex texture coordinates.
@@ -194,10 +195,14 @@ impl TriangleShape {
         }
         let (az, bz, cz) = (a.z * sz, b.z * sz, c.z * sz);
         let ts = e0 * az + e1 * bz + e2 * cz;
+        // An early out only where t = ts / det is surely >= t_max (4 ulps of slack for the
+        // roundings of both sides): the final `t < t_max` decides, so that
+        // `intersect(ray, next_up(t))` finds the hit at t again.
+        let limit = t_max * det * (1.0 + 4.0 * f64::EPSILON);
         let in_range = if det > 0.0 {
-            ts > 0.0 && ts < t_max * det
+            ts > 0.0 && ts < limit
         } else {
-            ts < 0.0 && ts > t_max * det
+            ts < 0.0 && ts > limit
         };
         if !in_range {
             return None;
@@ -273,15 +278,15 @@ impl Shape for TriangleShape {
 /// Registers `Triangle` and the `gather-triangles` stage.
 pub struct TrianglePlugin;
 
-impl Plugin for TrianglePlugin {
+impl Plugin<Render> for TrianglePlugin {
     fn build(&self, b: &mut EngineBuilder) {
         b.register_tagged_component::<Triangle>("Triangle", &[BOUNDED_SHAPE]);
         b.add_stage(
             Stage::world("gather-triangles", Phase::Extract, gather)
                 .about("copy Triangle components into a flat triangle table")
-                .needs(Need::entities::<Triangle>("Triangle"))
-                .needs(Need::Resource("scene-tables"))
-                .writes(&["shape-table:triangle"]),
+                .needs::<With<Triangle>>()
+                .needs::<SceneTables>()
+                .writes::<SceneTables>(),
         );
     }
 }
