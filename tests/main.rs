@@ -13,4 +13,5 @@ mod plan;
 mod refraction;
 mod robustness;
 mod ron_errors;
+mod ron_versions;
 mod shading;

@@ -23,8 +23,8 @@ fn sky(d: DVec3) -> DVec3 {
 /// Clear glass: everything transmitted, nothing reflected, index `ior`.
 fn glass(ior: f64) -> Surface {
     Surface {
-        opacity: 1.0,
-        refraction: ior,
+        transmission: 1.0,
+        ior,
         ..Surface::default()
     }
 }

@@ -103,14 +103,16 @@ impl StageExt for Stage {
 
 fn deserialize_as<T>(
     de: &mut dyn erased_serde::Deserializer<'_>,
-) -> Result<raystage_pipeline::Insert, erased_serde::Error>
+) -> Result<raystage_pipeline::Insert, raystage_pipeline::ComponentError>
 where
     T: DeserializeOwned + Validate + Send + Sync + 'static,
 {
-    let value: T = erased_serde::deserialize(de)?;
-    value
-        .validate()
-        .map_err(<erased_serde::Error as serde::de::Error>::custom)?;
+    use raystage_pipeline::ComponentError;
+    let value: T = erased_serde::deserialize(de).map_err(ComponentError::Parse)?;
+    value.validate().map_err(|e| ComponentError::Invalid {
+        field: e.field,
+        message: e.message,
+    })?;
     Ok(Box::new(move |b: &mut hecs::EntityBuilder| {
         b.add(value);
     }))

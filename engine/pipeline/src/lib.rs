@@ -31,7 +31,9 @@ pub use buffers::{Buffers, ItemBuffer};
 pub use builder::{Assembly, BuildError, Builder, Plugin};
 pub use need::{Need, PlanInput};
 pub use plan::{Plan, PlanEntry};
-pub use registry::{ComponentEntry, ComponentRegistry, Entry, Insert, Registries, Registry};
+pub use registry::{
+    ComponentEntry, ComponentError, ComponentRegistry, Entry, Insert, Registries, Registry,
+};
 pub use resources::{Resources, SharedResources, StageAccess, StageResources};
 pub use slot::{Buffer, Declare, Resource, Slot, SlotKind, Tag, With};
 pub use stage::{DetailsFn, Stage};

@@ -118,10 +118,23 @@ impl Registries {
 /// Adds a deserialised component to an entity under construction.
 pub type Insert = Box<dyn FnOnce(&mut EntityBuilder) + Send>;
 
-/// Deserialises and validates one component value (validation errors come back as serde
-/// errors, with the field name first where the component names one).
+/// Deserialises and validates one component value.
 pub type DeserializeFn =
-    fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, erased_serde::Error>;
+    fn(&mut dyn erased_serde::Deserializer<'_>) -> Result<Insert, ComponentError>;
+
+/// Why a component value could not be read.
+#[derive(Debug)]
+pub enum ComponentError {
+    /// It does not parse as the component (syntax, unknown field, wrong type).
+    Parse(erased_serde::Error),
+    /// It parses, and the component's validation rejects it.
+    Invalid {
+        /// The field at fault, when one is (the scene loader points there).
+        field: Option<&'static str>,
+        /// What is wrong and what would be right.
+        message: String,
+    },
+}
 type SerializeFn = fn(&World, Entity) -> Option<Result<String, ron::Error>>;
 
 /// One registered component type.
@@ -141,7 +154,7 @@ impl ComponentEntry {
     pub fn deserialize(
         &self,
         de: &mut dyn erased_serde::Deserializer<'_>,
-    ) -> Result<Insert, erased_serde::Error> {
+    ) -> Result<Insert, ComponentError> {
         (self.deserialize)(de)
     }
 
