@@ -80,11 +80,11 @@ fn estimated_error_agrees_with_measured_error() {
 }
 
 fn camera_down(height: f64, zoom: f64) -> Camera {
-    Camera {
-        origin: DVec3::new(0.0, 0.0, height),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
+    Camera::legacy(
+        DVec3::new(0.0, 0.0, height),
+        DVec3::new(0.0, 1e-9, -1.0),
         zoom,
-    }
+    )
 }
 
 /// Where the camera ray through image point (sx, sy) meets the plane z = 0.

@@ -40,11 +40,7 @@ fn unlit() -> Surface {
 
 /// Looking straight down -z from height `z` (the direction's tiny y keeps the basis defined).
 fn top_camera(z: f64) -> Camera {
-    Camera {
-        origin: DVec3::new(0.0, 0.0, z),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 1.0,
-    }
+    Camera::legacy(DVec3::new(0.0, 0.0, z), DVec3::new(0.0, 1e-9, -1.0), 1.0)
 }
 
 fn close(a: DVec3, b: DVec3, tol: f64) -> bool {
@@ -201,11 +197,7 @@ fn sphere_image_texture_uses_the_legacy_spherical_mapping() {
     let earth = raystage_textures::image::ImageData::load(&scene("textures/earth2.ppm")).unwrap();
     let mut w = World::new();
     // Looking along +y at a unit sphere: the centre pixel sees the normal (0, -1, 0).
-    w.spawn((Camera {
-        origin: DVec3::new(0.0, -5.0, 0.0),
-        direction: DVec3::Y,
-        zoom: 1.0,
-    },));
+    w.spawn((Camera::legacy(DVec3::new(0.0, -5.0, 0.0), DVec3::Y, 1.0),));
     w.spawn((
         Sphere {
             center: DVec3::ZERO,
@@ -324,11 +316,11 @@ fn soft_shadows_add_no_samples_where_the_first_15_agree() {
 fn random_sampling_differs_from_uniform_but_keeps_the_mean() {
     let build = |method| {
         let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, -5.0, 1.0),
-            direction: DVec3::new(0.0, 1.0, -0.1),
-            zoom: 1.0,
-        },));
+        w.spawn((Camera::legacy(
+            DVec3::new(0.0, -5.0, 1.0),
+            DVec3::new(0.0, 1.0, -0.1),
+            1.0,
+        ),));
         w.spawn((
             Sphere {
                 center: DVec3::new(0.0, 0.0, 1.0),
@@ -369,11 +361,11 @@ fn random_sampling_differs_from_uniform_but_keeps_the_mean() {
 /// surface `glass` in front when given.
 fn glass_over_checker(floor_unlit: bool, glass: Option<Surface>) -> World {
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: DVec3::new(0.0, -5.0, 1.0),
-        direction: DVec3::new(0.0, 1.0, -0.1),
-        zoom: 1.0,
-    },));
+    w.spawn((Camera::legacy(
+        DVec3::new(0.0, -5.0, 1.0),
+        DVec3::new(0.0, 1.0, -0.1),
+        1.0,
+    ),));
     w.spawn((Light {
         position: DVec3::new(-3.0, -5.0, 8.0),
         half_size: 0.0,

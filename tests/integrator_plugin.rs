@@ -84,11 +84,11 @@ fn engine(integrator: &str) -> raystage_engine::Engine {
         .add_plugin(GlowPlugin)
         .build();
     let mut world = hecs::World::new();
-    world.spawn((Camera {
-        origin: DVec3::new(0.0, 0.0, 5.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 0.5,
-    },));
+    world.spawn((Camera::legacy(
+        DVec3::new(0.0, 0.0, 5.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        0.5,
+    ),));
     world.spawn((Glow {
         position: DVec3::new(1.5, -0.7, 2.0),
         color: DVec3::new(1.0, 0.5, 0.25),

@@ -63,11 +63,7 @@ const CENTRE: DVec3 = DVec3::ZERO;
 
 fn sphere_scene(ior: f64) -> World {
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: EYE,
-        direction: DVec3::Y,
-        zoom: 2.0,
-    },));
+    w.spawn((Camera::legacy(EYE, DVec3::Y, 2.0),));
     w.spawn((
         Sphere {
             center: CENTRE,
@@ -112,11 +108,7 @@ fn a_glass_sphere_bends_each_ray_by_snells_law_twice() {
     // ill-conditioned to compare at 1e-9 (the grazing limit), and which is skipped.
     for ior in [1.0, 1.33, 1.5, 2.4] {
         let (film, _) = render(sphere_scene(ior), settings(64, 2));
-        let cam = Camera {
-            origin: EYE,
-            direction: DVec3::Y,
-            zoom: 2.0,
-        };
+        let cam = Camera::legacy(EYE, DVec3::Y, 2.0);
         let b = cam.try_basis(64, 64).unwrap();
         let (mut bent, mut straight, mut worst) = (0, 0, 0.0f64);
         for y in 0..64 {
@@ -207,11 +199,7 @@ fn glass_needs_two_bounces_to_see_through() {
 }
 
 fn film_ray(x: u32, y: u32) -> DVec3 {
-    let cam = Camera {
-        origin: EYE,
-        direction: DVec3::Y,
-        zoom: 2.0,
-    };
+    let cam = Camera::legacy(EYE, DVec3::Y, 2.0);
     cam.try_basis(64, 64)
         .unwrap()
         .ray(f64::from(x), f64::from(y))
@@ -228,11 +216,7 @@ fn leaving_a_flat_glass_refracts_below_the_critical_angle_and_reflects_beyond() 
     // channel gives the leaving ray's z: `cos t = (1 - red) / |d|` for refracted rays.
     for ior in [1.33, 1.5] {
         let mut w = World::new();
-        let cam = Camera {
-            origin: DVec3::new(0.0, 0.0, -1.0),
-            direction: DVec3::new(0.0, 1.0, 1.0),
-            zoom: 1.0,
-        };
+        let cam = Camera::legacy(DVec3::new(0.0, 0.0, -1.0), DVec3::new(0.0, 1.0, 1.0), 1.0);
         w.spawn((cam,));
         w.spawn((
             Plane {

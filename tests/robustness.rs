@@ -88,11 +88,7 @@ pub fn check_prop<T: std::fmt::Debug>(
 
 /// A camera somewhere harmless (the `link` stage does not need one, rendering does).
 pub fn camera() -> Camera {
-    Camera {
-        origin: DVec3::new(0.0, -10.0, 1.0),
-        direction: DVec3::Y,
-        zoom: 1.0,
-    }
+    Camera::legacy(DVec3::new(0.0, -10.0, 1.0), DVec3::Y, 1.0)
 }
 
 /// Runs the pipeline up to `link`, and on through `build-bvh` when the plan builds a

@@ -25,11 +25,7 @@ fn settings(w: u32, h: u32) -> RenderSettings {
 #[test]
 fn empty_scene_is_the_legacy_sky_from_unnormalised_directions() {
     let mut world = hecs::World::new();
-    let cam = Camera {
-        origin: DVec3::ZERO,
-        direction: DVec3::new(0.0, 1.0, 0.0),
-        zoom: 1.0,
-    };
+    let cam = Camera::legacy(DVec3::ZERO, DVec3::new(0.0, 1.0, 0.0), 1.0);
     world.spawn((cam,));
     let film = render(world, settings(16, 12));
     let basis = cam.try_basis(16, 12).unwrap();
@@ -49,11 +45,11 @@ fn empty_scene_is_the_legacy_sky_from_unnormalised_directions() {
 fn lambert_plane_brightness_is_the_cosine_without_falloff() {
     // Camera looking straight down at a white plane; light far off at 60 degrees from the normal.
     let mut world = hecs::World::new();
-    world.spawn((Camera {
-        origin: DVec3::new(0.0, 0.0, 5.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 1.0,
-    },));
+    world.spawn((Camera::legacy(
+        DVec3::new(0.0, 0.0, 5.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        1.0,
+    ),));
     let theta = 60f64.to_radians();
     world.spawn((Light {
         position: DVec3::new(1e4 * theta.sin(), 0.0, 1e4 * theta.cos()),
@@ -83,11 +79,11 @@ fn shadow_and_full_bright_and_ambient() {
     // A sphere between the plane and the light: the point under it is in shadow, so only the
     // ambient term is left. The unlit sphere shows its colour exactly.
     let mut world = hecs::World::new();
-    world.spawn((Camera {
-        origin: DVec3::new(0.0, 0.0, 10.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 1.0,
-    },));
+    world.spawn((Camera::legacy(
+        DVec3::new(0.0, 0.0, 10.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        1.0,
+    ),));
     world.spawn((Light {
         position: DVec3::new(0.0, 0.0, 100.0),
         half_size: 0.0,
@@ -146,11 +142,7 @@ fn shadow_and_full_bright_and_ambient() {
 fn reflection_adds_three_quarters_of_the_reflected_colour() {
     // A perfect mirror plane (reflection 1) shows only 0.75 * the sky it reflects.
     let mut world = hecs::World::new();
-    let cam = Camera {
-        origin: DVec3::new(0.0, 0.0, 1.0),
-        direction: DVec3::new(0.0, 1.0, -0.5),
-        zoom: 1.0,
-    };
+    let cam = Camera::legacy(DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 1.0, -0.5), 1.0);
     world.spawn((cam,));
     world.spawn((
         Plane {

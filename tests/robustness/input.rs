@@ -53,11 +53,7 @@ fn case_44_zero_tiny_and_huge_vectors_never_become_directions() {
         DVec3::new(1e300, 1e300, 0.0),
     ] {
         assert!(v.try_normalize().is_none(), "{v}");
-        let cam = Camera {
-            origin: DVec3::ZERO,
-            direction: v,
-            zoom: 1.0,
-        };
+        let cam = Camera::legacy(DVec3::ZERO, v, 1.0);
         assert!(cam.validate().is_err(), "camera direction {v} accepted");
         assert!(
             Plane {
@@ -82,11 +78,7 @@ fn case_45_degenerate_camera_basis() {
         -DVec3::Z * 5.0,
         DVec3::new(0.0, 0.0, f64::NAN),
     ] {
-        let c = Camera {
-            origin: DVec3::ZERO,
-            direction: d,
-            zoom: 1.0,
-        };
+        let c = Camera::legacy(DVec3::ZERO, d, 1.0);
         assert!(c.try_basis(8, 8).is_err(), "direction {d}");
     }
     expect_ron_error(
@@ -97,11 +89,7 @@ fn case_45_degenerate_camera_basis() {
         "{ \"Camera\": (origin: (1, 2, 3), direction: (0, 0, 2)) }",
         "direction",
     );
-    let c = Camera {
-        origin: DVec3::ZERO,
-        direction: DVec3::new(0.0, 1e-8, 1.0),
-        zoom: 1.0,
-    };
+    let c = Camera::legacy(DVec3::ZERO, DVec3::new(0.0, 1e-8, 1.0), 1.0);
     let b = c.try_basis(8, 8).expect("nearly vertical is valid");
     let w = b.center - b.eye;
     for (x, y) in [(b.u, b.v), (b.u, w), (b.v, w)] {
@@ -124,11 +112,7 @@ fn case_45_degenerate_camera_basis() {
 fn case_46_zoom_zero_negative_or_not_finite() {
     // Zoom plays the role of the field of view: 0, negative, NaN and inf are rejected.
     for z in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        let c = Camera {
-            origin: DVec3::ZERO,
-            direction: DVec3::Y,
-            zoom: z,
-        };
+        let c = Camera::legacy(DVec3::ZERO, DVec3::Y, z);
         assert!(c.validate().is_err(), "zoom {z} accepted");
     }
     expect_ron_error("{ \"Camera\": (direction: (0, 1, 0), zoom: 0) }", "zoom");
@@ -136,11 +120,7 @@ fn case_46_zoom_zero_negative_or_not_finite() {
     // Tiny and huge zooms are legal and render finite images.
     for z in [1e-12, 1e12] {
         let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, -5.0, 1.0),
-            direction: DVec3::Y,
-            zoom: z,
-        },));
+        w.spawn((Camera::legacy(DVec3::new(0.0, -5.0, 1.0), DVec3::Y, z),));
         w.spawn((Sphere {
             center: DVec3::new(0.0, 0.0, 1.0),
             radius: 1.0,
@@ -222,11 +202,11 @@ fn case_49_extreme_values_render_without_nan() {
     // Radius 1e-30 (r^2 = 1e-60 is fine in f64), light intensity 1e30, colour 1e-30, and a
     // 1e18 light: accepted and rendered without NaN/inf pixels; the drop counter stays 0.
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: DVec3::new(0.0, -5.0, 1.0),
-        direction: DVec3::new(0.0, 1.0, -0.1),
-        zoom: 1.0,
-    },));
+    w.spawn((Camera::legacy(
+        DVec3::new(0.0, -5.0, 1.0),
+        DVec3::new(0.0, 1.0, -0.1),
+        1.0,
+    ),));
     w.spawn((Light {
         position: DVec3::new(1.0, -3.0, 5.0),
         half_size: 0.0,
@@ -263,11 +243,11 @@ fn case_50_zero_radius_light_with_soft_shadows_is_a_point_light() {
     // the image equals the same scene with soft shadows off. Threshold: max difference 0.
     let scene = || {
         let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, -5.0, 2.0),
-            direction: DVec3::new(0.0, 1.0, -0.3),
-            zoom: 1.0,
-        },));
+        w.spawn((Camera::legacy(
+            DVec3::new(0.0, -5.0, 2.0),
+            DVec3::new(0.0, 1.0, -0.3),
+            1.0,
+        ),));
         w.spawn((Light {
             position: DVec3::new(1.0, -2.0, 5.0),
             half_size: 0.0,
@@ -302,11 +282,11 @@ fn case_51_tiny_far_light() {
     for dist in [1e5, 1e17] {
         let scene = |radius: f64, soft: bool| {
             let mut w = World::new();
-            w.spawn((Camera {
-                origin: DVec3::new(0.0, -5.0, 2.0),
-                direction: DVec3::new(0.0, 1.0, -0.3),
-                zoom: 1.0,
-            },));
+            w.spawn((Camera::legacy(
+                DVec3::new(0.0, -5.0, 2.0),
+                DVec3::new(0.0, 1.0, -0.3),
+                1.0,
+            ),));
             w.spawn((Light {
                 position: DVec3::new(0.3, -0.2, 1.0).normalize() * dist,
                 half_size: radius,
@@ -351,11 +331,11 @@ fn case_52_shading_point_inside_or_at_the_light() {
         (DVec3::new(0.0, 0.0, 1.0), 1.0),
     ] {
         let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, 0.0, 3.0),
-            direction: DVec3::new(0.0, 1e-9, -1.0),
-            zoom: 1.0,
-        },));
+        w.spawn((Camera::legacy(
+            DVec3::new(0.0, 0.0, 3.0),
+            DVec3::new(0.0, 1e-9, -1.0),
+            1.0,
+        ),));
         w.spawn((Light {
             position: pos,
             half_size: radius,
@@ -386,11 +366,11 @@ fn case_53_non_finite_samples_never_reach_the_film() {
     // Threshold: the film is finite and every such sample is counted in nonfinite_dropped
     // (the engine zeroes and counts them, as pbrt does; there is no clamp, so no bias).
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: DVec3::new(0.0, 0.0, 3.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 1.0,
-    },));
+    w.spawn((Camera::legacy(
+        DVec3::new(0.0, 0.0, 3.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        1.0,
+    ),));
     for x in [-1.0, 1.0] {
         w.spawn((Light {
             position: DVec3::new(x, 0.0, 5.0),

@@ -236,11 +236,11 @@ fn scene_hundred_thousand_copies_of_one_triangle() {
     // entities take ~20 s to build and scan linearly: 10^5 keeps the suite fast). Rendered at
     // 6x4 with a light (shadow rays scan all copies too): finite, and the triangle is lit.
     let mut w = World::new();
-    w.spawn((raystage_core::Camera {
-        origin: DVec3::new(0.3, 0.3, 3.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 2.0,
-    },));
+    w.spawn((raystage_core::Camera::legacy(
+        DVec3::new(0.3, 0.3, 3.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        2.0,
+    ),));
     w.spawn((raystage_core::Light {
         position: DVec3::new(0.0, 0.0, 10.0),
         half_size: 0.0,
@@ -274,11 +274,11 @@ fn scene_million_copies_of_one_triangle_in_a_mesh() {
     }
     std::fs::write(&obj, text).unwrap();
     let mut w = World::new();
-    w.spawn((raystage_core::Camera {
-        origin: DVec3::new(0.3, 0.3, 3.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 2.0,
-    },));
+    w.spawn((raystage_core::Camera::legacy(
+        DVec3::new(0.3, 0.3, 3.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        2.0,
+    ),));
     w.spawn((raystage_core::Light {
         position: DVec3::new(0.0, 0.0, 10.0),
         half_size: 0.0,
@@ -291,6 +291,8 @@ fn scene_million_copies_of_one_triangle_in_a_mesh() {
         rotate: DVec3::ZERO,
         translate: DVec3::ZERO,
         smooth: false,
+        to_world: Default::default(),
+        flip_normals: false,
     },));
     let start = std::time::Instant::now();
     let (film, c) = render(w, small(6, 4));

@@ -36,11 +36,11 @@ fn case_36_total_internal_reflection() {
 
 fn glass_scene(ior: f64, reflection: f64) -> World {
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: DVec3::new(0.0, -4.0, 1.0),
-        direction: DVec3::new(0.0, 1.0, -0.1),
-        zoom: 1.0,
-    },));
+    w.spawn((Camera::legacy(
+        DVec3::new(0.0, -4.0, 1.0),
+        DVec3::new(0.0, 1.0, -0.1),
+        1.0,
+    ),));
     w.spawn((Light {
         position: DVec3::new(-3.0, -5.0, 8.0),
         half_size: 0.0,
@@ -135,11 +135,11 @@ fn case_39_index_one_glass_is_invisible() {
     }
     let scene = |with: bool| {
         let mut w = World::new();
-        w.spawn((Camera {
-            origin: DVec3::new(0.0, -4.0, 1.0),
-            direction: DVec3::new(0.0, 1.0, 0.0),
-            zoom: 1.0,
-        },));
+        w.spawn((Camera::legacy(
+            DVec3::new(0.0, -4.0, 1.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            1.0,
+        ),));
         if with {
             w.spawn((
                 Sphere {
@@ -188,11 +188,7 @@ fn case_40_very_high_index() {
 /// Two facing perfect mirrors with the camera between them, looking along the normals.
 pub fn mirrors() -> World {
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: DVec3::ZERO,
-        direction: DVec3::new(1.0, 0.0, 0.0),
-        zoom: 4.0,
-    },));
+    w.spawn((Camera::legacy(DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0), 4.0),));
     for x in [-1.0, 1.0] {
         w.spawn((
             Plane {

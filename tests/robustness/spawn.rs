@@ -252,11 +252,11 @@ fn case_05_shadow_ray_to_a_light_on_a_surface_is_not_blocked_by_it() {
     );
     // The same through a render: a floor lit by a light on the ceiling is uniformly lit.
     let mut w = World::new();
-    w.spawn((Camera {
-        origin: DVec3::new(0.0, 0.0, 1.0),
-        direction: DVec3::new(0.0, 1e-9, -1.0),
-        zoom: 0.2,
-    },));
+    w.spawn((Camera::legacy(
+        DVec3::new(0.0, 0.0, 1.0),
+        DVec3::new(0.0, 1e-9, -1.0),
+        0.2,
+    ),));
     w.spawn((Light {
         position: light,
         half_size: 0.0,

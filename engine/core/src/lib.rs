@@ -26,11 +26,12 @@ pub mod shape;
 pub mod simd;
 pub mod surface;
 pub mod texture;
+pub mod transform;
 pub mod validate;
 
 pub use aabb::Aabb;
 pub use bundle::{DirBox, LANES, LaneMask, Lanes3, RayBundle, RayPacket};
-pub use camera::{Camera, CameraBasis};
+pub use camera::{Camera, CameraBasis, FovAxis, LookAt};
 pub use glam::{DVec2, DVec3};
 pub use hit::{ShapeHit, SurfaceHit, SurfaceLanes, UvKind};
 pub use light::Light;
@@ -39,10 +40,11 @@ pub use pages::{PageBuf, ZeroBits};
 pub use ray::Ray;
 pub use sampler::{Randomisation, SampleSet, Sampler, SamplerKind};
 pub use sampling::SampleStream;
-pub use settings::{Occlusion, RenderSettings, SampleMethod};
+pub use settings::{FilmTransfer, Occlusion, RenderSettings, SampleMethod};
 pub use shape::{BundleHits, LaneHits, SceneHit, Shape, ShapeSet, ShapeTable, TraversalCost};
 pub use surface::Surface;
 pub use texture::Texture;
+pub use transform::{Transform, TransformStep};
 pub use validate::{InField, Invalid, Validate};
 
 /// Linear RGB colour. Values outside [0, 1] are legal until output (the legacy sky leaves it).

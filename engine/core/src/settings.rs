@@ -87,6 +87,33 @@ pub struct RenderSettings {
     /// [`DEFAULT_INTEGRATOR`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub integrator: Option<String>,
+    /// How film values become 8- or 16-bit output (PPM, PNG): set by the engine from the
+    /// chosen integrator, never by a scene file.
+    #[serde(skip)]
+    pub transfer: FilmTransfer,
+}
+
+/// How film values map to the levels of an 8- or 16-bit image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FilmTransfer {
+    /// The film already holds display values (the legacy model): quantised as they are.
+    #[default]
+    Display,
+    /// The film holds linear radiance: sRGB-encoded first (PFM output stays linear).
+    Srgb,
+}
+
+impl FilmTransfer {
+    /// The display value of film value `v`.
+    #[inline]
+    #[must_use]
+    pub fn encode(self, v: f64) -> f64 {
+        match self {
+            Self::Display => v,
+            Self::Srgb if v <= 0.003_130_8 => 12.92 * v,
+            Self::Srgb => 1.055 * v.powf(1.0 / 2.4) - 0.055,
+        }
+    }
 }
 
 /// The integrator of a scene that names none: the legacy shading model.
@@ -110,6 +137,7 @@ impl Default for RenderSettings {
             samples: None,
             output: None,
             integrator: None,
+            transfer: FilmTransfer::Display,
         }
     }
 }

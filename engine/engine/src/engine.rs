@@ -338,6 +338,11 @@ impl Engine {
         if stop.is_none() {
             self.check_integrator()?;
         }
+        self.settings.transfer = self
+            .registries
+            .get::<crate::integrator::Integrator>()
+            .and_then(|r| r.get(self.settings.integrator()))
+            .map_or_else(Default::default, |e| e.value.transfer);
         let plan = self.plan();
         let stages = Arc::clone(&self.stages);
         let last = stop.unwrap_or(stages.len().saturating_sub(1));
@@ -574,6 +579,7 @@ impl Engine {
             world: &self.world,
             settings: &self.settings,
             resources: StageResources::new(&mut self.resources, &self.accesses[i]),
+            registries: &self.registries,
             force_all: self.modes.force_all,
             sync_output: self.modes.sync_output,
         };

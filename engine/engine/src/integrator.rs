@@ -8,17 +8,41 @@ use crate::{EngineBuilder, Need, PlanInput};
 pub struct Integrator {
     /// One-line description.
     pub about: &'static str,
+    /// What its film holds: display values (quantised as they are) or linear radiance
+    /// (sRGB-encoded for PPM and PNG).
+    pub transfer: raystage_core::FilmTransfer,
 }
 
 /// Registers integrators by name (the registering plugin is recorded).
 pub trait RegisterIntegrator {
     /// Registers integrator `name`; its stages carry [`integrator_is`]`(name)`.
     fn register_integrator(&mut self, name: &'static str, about: &'static str) -> &mut Self;
+
+    /// Registers integrator `name` whose film holds linear radiance (sRGB-encoded on output).
+    fn register_linear_integrator(&mut self, name: &'static str, about: &'static str) -> &mut Self;
 }
 
 impl RegisterIntegrator for EngineBuilder {
     fn register_integrator(&mut self, name: &'static str, about: &'static str) -> &mut Self {
-        self.register("integrator", name, Integrator { about })
+        self.register(
+            "integrator",
+            name,
+            Integrator {
+                about,
+                transfer: raystage_core::FilmTransfer::Display,
+            },
+        )
+    }
+
+    fn register_linear_integrator(&mut self, name: &'static str, about: &'static str) -> &mut Self {
+        self.register(
+            "integrator",
+            name,
+            Integrator {
+                about,
+                transfer: raystage_core::FilmTransfer::Srgb,
+            },
+        )
     }
 }
 

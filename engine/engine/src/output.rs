@@ -24,7 +24,17 @@ pub struct Quantized {
 /// down-right). Non-finite values count as 0.
 #[must_use]
 pub fn quantize_dither(film: &Film, levels: u32) -> Quantized {
-    let mut q = RowDither::new(film.width, film.height, levels);
+    quantize_dither_with(film, levels, raystage_core::FilmTransfer::Display)
+}
+
+/// [`quantize_dither`] of the film's values encoded by `transfer` (sRGB for linear films).
+#[must_use]
+pub fn quantize_dither_with(
+    film: &Film,
+    levels: u32,
+    transfer: raystage_core::FilmTransfer,
+) -> Quantized {
+    let mut q = RowDither::new(film.width, film.height, levels).with_transfer(transfer);
     q.push(&film.pixels);
     q.finish()
 }
@@ -37,6 +47,8 @@ pub struct RowDither {
     width: usize,
     height: usize,
     levels: u32,
+    /// Encoding of film values before quantising.
+    transfer: raystage_core::FilmTransfer,
     /// Rows pushed so far.
     y: usize,
     /// `rows[j]`: what row `y + j` has received from the row above it.
@@ -53,12 +65,20 @@ impl RowDither {
             width: w,
             height: h,
             levels,
+            transfer: raystage_core::FilmTransfer::Display,
             y: 0,
             rows: (0..=ROWS_AT_ONCE).map(|_| vec![[0.0; 4]; w + 2]).collect(),
             // Zeroed and untouched: its pages fault in as the rows are written, a huge page
             // at a time ([`crate::PixelBuf`]), not 4 KiB at a time (450 faults of 640x480).
             data: crate::PixelBuf::zeroed(w * h * 3),
         }
+    }
+
+    /// The same quantisation of film values encoded by `transfer`.
+    #[must_use]
+    pub fn with_transfer(mut self, transfer: raystage_core::FilmTransfer) -> Self {
+        self.transfer = transfer;
+        self
     }
 
     /// Dithers the next whole rows of the film (`pixels`: row [`RowDither::rows_done`]
@@ -79,7 +99,16 @@ impl RowDither {
             self.height,
             self.y
         );
-        dither(self, pixels);
+        if self.transfer == raystage_core::FilmTransfer::Display {
+            dither(self, pixels);
+        } else {
+            let t = self.transfer;
+            let encoded: Vec<Rgb> = pixels
+                .iter()
+                .map(|c| Rgb::new(t.encode(c.x), t.encode(c.y), t.encode(c.z)))
+                .collect();
+            dither(self, &encoded);
+        }
     }
 
     /// Rows pushed so far.

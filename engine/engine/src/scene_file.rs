@@ -69,7 +69,11 @@ pub fn load(
 ) -> Result<LoadedScene, SceneError> {
     let mut world = World::new();
     let fault = Cell::new(None);
-    let mut de = ron::de::Deserializer::from_str(text).map_err(|e| spanned(path, e))?;
+    // Optional values may be written bare (`samples: 64`) or as `Some(64)`.
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let mut de = ron::de::Deserializer::from_str_with_options(text, options)
+        .map_err(|e| spanned(path, e))?;
     let (settings, version) = SceneSeed {
         registry,
         world: &mut world,

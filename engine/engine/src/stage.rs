@@ -14,6 +14,9 @@ pub struct StageContext<'a> {
     pub settings: &'a RenderSettings,
     /// What earlier stages wrote, as far as the stage declares it.
     pub resources: StageResources<'a>,
+    /// What plugins registered by name (integrators, and kinds such as BSDFs and emitters
+    /// that a plugin's stages look up).
+    pub registries: &'a raystage_pipeline::Registries,
     /// [`crate::frame::Modes::force_all`]: do the work even where it changes nothing.
     pub force_all: bool,
     /// [`crate::frame::Modes::sync_output`]: flush output files to the disk.

@@ -15,6 +15,7 @@ impl Plugin<Render> for DefaultPlugins {
             .add_plugin_mut(&raystage_shapes::TrianglePlugin)
             .add_plugin_mut(&raystage_shapes::PolygonPlugin)
             .add_plugin_mut(&raystage_shapes::MeshPlugin)
+            .add_plugin_mut(&raystage_shapes::BuiltinMeshPlugin)
             .add_plugin_mut(&raystage_textures::SolidPlugin)
             .add_plugin_mut(&raystage_textures::CheckerPlugin)
             .add_plugin_mut(&raystage_textures::ImagePlugin);
@@ -23,7 +24,8 @@ impl Plugin<Render> for DefaultPlugins {
         // Integrators after the shapes and textures: scene files list an entity's
         // components in registration order (shape, texture, then surface).
         b.add_plugin_mut(&raystage_legacy_shading::LegacyShadingPlugin)
-            .add_plugin_mut(&raystage_normals::NormalsPlugin);
+            .add_plugin_mut(&raystage_normals::NormalsPlugin)
+            .add_plugin_mut(&raystage_pbr::PbrPlugin);
     }
 }
 

@@ -1,21 +1,15 @@
 //! Triangle meshes from OBJ files: one object each, with its own BVH (the bottom level of the
 //! two-level structure) in object space, placed by an affine transform.
 
-use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use raystage_bvh::{BvhStats, TriangleBvh};
+use raystage_bvh::TriangleBvh;
 use raystage_core::float::gamma;
 use raystage_core::validate::{InField, Invalid, check_point};
 use raystage_core::{
-    Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, ShapeTable, SurfaceHit, UvKind, Validate,
+    Aabb, DVec2, DVec3, Ray, Shape, ShapeHit, SurfaceHit, Transform, UvKind, Validate,
 };
-use raystage_engine::{
-    BOUNDED_SHAPE, EngineBuilder, Phase, Plugin, SceneSource, SceneTables, Stage, StageContext,
-    StageError,
-};
-use raystage_engine::{RegisterComponents as _, Render, StageExt as _, With};
 use serde::{Deserialize, Serialize};
 
 use glam::{DAffine3, DMat3, Vec3};
@@ -47,6 +41,19 @@ pub struct Mesh {
     /// the faces when it has none); `false` shades every triangle flat.
     #[serde(default = "yes")]
     pub smooth: bool,
+    /// A further placement applied after `scale`, `rotate` and `translate` (Mitsuba's
+    /// `to_world`).
+    #[serde(default, skip_serializing_if = "Transform::is_identity")]
+    pub to_world: Transform,
+    /// Turn the surface inside out: normals point the other way (one-sided materials and
+    /// emitters face the other side).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub flip_normals: bool,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if signature
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 fn ones() -> DVec3 {
@@ -72,7 +79,8 @@ impl Validate for Mesh {
             ));
         }
         check_point("mesh rotate", self.rotate).in_field("rotate")?;
-        check_point("mesh translate", self.translate).in_field("translate")
+        check_point("mesh translate", self.translate).in_field("translate")?;
+        self.to_world.validate().in_field("to_world")
     }
 }
 
@@ -83,9 +91,29 @@ impl Mesh {
         let r = self.rotate * (std::f64::consts::PI / 180.0);
         let rot =
             DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x);
-        DAffine3::from_translation(self.translate)
+        self.to_world.affine()
+            * DAffine3::from_translation(self.translate)
             * DAffine3::from_mat3(rot * DMat3::from_diagonal(self.scale))
     }
+}
+
+/// A mesh's arrays, as [`MeshData::from_parts`] takes them: positions and triangles, and
+/// per-corner indices into normals and texture coordinates (each pair empty or one entry per
+/// triangle; texture coordinates with v down, row 0 of an image at v = 0).
+#[derive(Clone, Debug, Default)]
+pub struct MeshArrays {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Vertex indices, counter-clockwise about the outward normal.
+    pub triangles: Vec<[u32; 3]>,
+    /// Normals.
+    pub normals: Vec<Vec3>,
+    /// Normal indices per triangle corner.
+    pub normal_index: Vec<[u32; 3]>,
+    /// Texture coordinates.
+    pub texcoords: Vec<DVec2>,
+    /// Texture coordinate indices per triangle corner.
+    pub texcoord_index: Vec<[u32; 3]>,
 }
 
 /// A decoded mesh with its BVH, shared by every instance of the same file.
@@ -152,32 +180,53 @@ impl MeshData {
             )
         };
         let with_uvs = !obj.texcoords.is_empty() && obj.triangles.iter().all(|t| t.vt.is_some());
-        let start = std::time::Instant::now();
-        let bvh = TriangleBvh::build(&positions, &triangles)
-            .map_err(|e| format!("cannot build a BVH for `{}`: {e}", path.display()))?;
-        Ok(Self {
-            path,
-            positions,
-            triangles,
-            normals,
-            normal_index,
-            // OBJ's v points up; texture lookups take v down (row 0 at the top).
-            texcoords: if with_uvs {
+        // OBJ's v points up; texture lookups take v down (row 0 at the top), as Mitsuba's.
+        let (texcoords, texcoord_index) = if with_uvs {
+            (
                 obj.texcoords
                     .iter()
                     .map(|t| DVec2::new(t[0], 1.0 - t[1]))
-                    .collect()
-            } else {
-                Vec::new()
+                    .collect(),
+                obj.triangles.iter().filter_map(|t| t.vt).collect(),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        Self::from_parts(
+            path,
+            MeshArrays {
+                positions,
+                triangles,
+                normals,
+                normal_index,
+                texcoords,
+                texcoord_index,
             },
-            texcoord_index: if with_uvs {
-                obj.triangles.iter().filter_map(|t| t.vt).collect()
-            } else {
-                Vec::new()
-            },
+        )
+    }
+
+    /// A mesh from arrays (built-in shapes, generated meshes); `label` names it in messages.
+    pub fn from_parts(label: PathBuf, a: MeshArrays) -> Result<Self, String> {
+        let start = std::time::Instant::now();
+        let bvh = TriangleBvh::build(&a.positions, &a.triangles)
+            .map_err(|e| format!("cannot build a BVH for `{}`: {e}", label.display()))?;
+        Ok(Self {
+            path: label,
+            positions: a.positions,
+            triangles: a.triangles,
+            normals: a.normals,
+            normal_index: a.normal_index,
+            texcoords: a.texcoords,
+            texcoord_index: a.texcoord_index,
             build_seconds: start.elapsed().as_secs_f64(),
             bvh,
         })
+    }
+
+    /// Triangle `i`'s vertices placed by `to_world`.
+    #[must_use]
+    pub fn placed_triangle(&self, i: usize, to_world: &DAffine3) -> [DVec3; 3] {
+        self.triangles[i].map(|v| to_world.transform_point3(self.vertex(v)))
     }
 
     /// Number of triangles.
@@ -198,6 +247,8 @@ pub struct MeshInstance {
     to_local: DAffine3,
     normal_matrix: DMat3,
     smooth: bool,
+    /// Normals point the other way (Mitsuba's `flip_normals`).
+    flip: bool,
     bounds: Aabb,
     /// Largest coordinate magnitude of `bounds` (for the pre-test's padding).
     bounds_mag: f64,
@@ -234,9 +285,17 @@ impl MeshInstance {
             data,
             to_world,
             smooth,
+            flip: false,
             bounds,
             bounds_mag: bounds.min.abs().max(bounds.max.abs()).max_element(),
         }
+    }
+
+    /// The same instance with its normals turned the other way.
+    #[must_use]
+    pub fn flipped(mut self, flip: bool) -> Self {
+        self.flip = flip;
+        self
     }
 
     /// World-space box pre-test: false only when the mesh's BVH cannot report a hit, so most
@@ -340,7 +399,7 @@ impl Shape for MeshInstance {
             self.to_world.transform_point3(v1),
             self.to_world.transform_point3(v2),
         );
-        let n = (w0 - w1).cross(w0 - w2).normalize_or_zero();
+        let mut n = (w0 - w1).cross(w0 - w2).normalize_or_zero();
         let mut shading_n = n;
         if self.smooth && !d.normals.is_empty() {
             let ni = d.normal_index[hit.sub as usize];
@@ -360,6 +419,9 @@ impl Shape for MeshInstance {
             let t = |k: usize| d.texcoords[ti[k] as usize];
             (b0 * t(0) + b1 * t(1) + b2 * t(2), UvKind::Barycentric)
         };
+        if self.flip {
+            (n, shading_n) = (-n, -shading_n);
+        }
         SurfaceHit {
             p,
             p_error,
@@ -375,127 +437,6 @@ impl Shape for MeshInstance {
     }
 }
 
-/// Per-mesh statistics of the last run (for `--stats` and dumps).
-#[derive(Clone, Debug, Default)]
-pub struct MeshStats {
-    /// `(file, triangles, BVH statistics, build seconds)` per distinct mesh file.
-    pub meshes: Vec<(PathBuf, usize, BvhStats, f64)>,
-}
+mod plugin;
 
-impl raystage_engine::Resource for MeshStats {}
-
-/// Registers `Mesh` and the `gather-meshes` stage.
-pub struct MeshPlugin;
-
-impl Plugin<Render> for MeshPlugin {
-    fn build(&self, b: &mut EngineBuilder) {
-        b.register_tagged_component::<Mesh>("Mesh", &[BOUNDED_SHAPE]);
-        b.add_stage(
-            Stage::world("gather-meshes", Phase::Extract, gather)
-                .about("load each OBJ once, build its BVH (bottom level), place instances")
-                .needs::<With<Mesh>>()
-                .needs::<SceneTables>()
-                .dump(dump)
-                .reads::<SceneSource>()
-                .writes::<SceneTables>()
-                .writes::<MeshStats>(),
-        );
-    }
-}
-
-/// Dump of `gather-meshes`: each mesh's BVH statistics and the traversal heat map.
-fn dump(
-    resources: &raystage_engine::Resources,
-    dir: &std::path::Path,
-) -> Result<Vec<PathBuf>, String> {
-    use std::fmt::Write as _;
-    let mut out = Vec::new();
-    if let Some(stats) = resources.get::<MeshStats>() {
-        let mut text = String::new();
-        for (path, tris, s, secs) in &stats.meshes {
-            let _ = writeln!(text, "mesh {}", path.display());
-            let _ = writeln!(
-                text,
-                "  triangles {tris} (skipped as invalid: {})",
-                s.skipped_triangles
-            );
-            let _ = writeln!(text, "  build {:.3} ms", secs * 1e3);
-            let _ = writeln!(
-                text,
-                "  nodes {} leaves {} max depth {}",
-                s.nodes, s.leaves, s.max_depth
-            );
-            let _ = writeln!(text, "  SAH cost {:.3}", s.sah_cost);
-            let _ = writeln!(
-                text,
-                "  bytes {} ({:.1} per triangle)",
-                s.bytes_total, s.bytes_per_triangle
-            );
-            let sizes: Vec<String> = s
-                .leaf_size_histogram
-                .iter()
-                .enumerate()
-                .filter(|(_, n)| **n > 0)
-                .map(|(k, n)| format!("{k}:{n}"))
-                .collect();
-            let _ = writeln!(text, "  leaf sizes (triangles:leaves) {}", sizes.join(" "));
-        }
-        let p = dir.join("mesh-bvh.txt");
-        std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
-        out.push(p);
-    }
-    if let Some(size) = resources.get::<raystage_engine::film::ImageSize>() {
-        out.extend(raystage_engine::dump::traversal_heat_map(
-            resources, dir, size.0, size.1,
-        )?);
-    }
-    Ok(out)
-}
-
-fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
-    let source = cx
-        .resources
-        .get::<SceneSource>()
-        .cloned()
-        .unwrap_or_default();
-    let tables = cx.resources.need_mut::<SceneTables>();
-    let mut cache: HashMap<PathBuf, Arc<MeshData>> = HashMap::new();
-    let mut table = ShapeTable::<MeshInstance>::new("mesh");
-    let mut stats = MeshStats::default();
-    for (e, mesh) in tables.entities_with::<Mesh>(cx.world) {
-        let path = source.resolve(&mesh.path).map_err(|tried| {
-            let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
-            StageError::new(format!(
-                "mesh `{}` not found; tried {}",
-                mesh.path,
-                list.join(", then ")
-            ))
-        })?;
-        let key = path.canonicalize().unwrap_or(path.clone());
-        let data = match cache.get(&key) {
-            Some(d) => Arc::clone(d),
-            None => {
-                let d = Arc::new(MeshData::load(path).map_err(StageError::new)?);
-                stats.meshes.push((
-                    d.path.clone(),
-                    d.triangle_count(),
-                    d.bvh.stats(),
-                    d.build_seconds,
-                ));
-                cache.insert(key, Arc::clone(&d));
-                d
-            }
-        };
-        let m = mesh.transform();
-        if !(m.matrix3.determinant().abs() > 0.0) {
-            return Err(StageError::new(format!(
-                "mesh `{}`: the transform is not invertible",
-                mesh.path
-            )));
-        }
-        table.push(MeshInstance::new(data, m, mesh.smooth), tables.object_of(e));
-    }
-    tables.shape_sets.push(Box::new(table));
-    cx.resources.insert(stats);
-    Ok(())
-}
+pub use plugin::{MeshPlugin, MeshStats, PlacedMesh, PlacedMeshes};

@@ -288,6 +288,8 @@ fn meshes() -> impl Strategy<Value = MeshCase> {
                 rotate,
                 translate,
                 smooth,
+                to_world: Default::default(),
+                flip_normals: false,
             };
             let (data, tris) = sphere_mesh();
             let m = mesh.transform();

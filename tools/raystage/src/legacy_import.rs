@@ -88,11 +88,7 @@ pub fn import(scene: &LegacyScene, scene_dir: &Path) -> Imported {
     let cam = &scene.camera;
     let i = spawn(
         &mut world,
-        EntityBuilder::new().add(Camera {
-            origin: v3(cam.origin),
-            direction: v3(cam.focus),
-            zoom: cam.zoom,
-        }),
+        EntityBuilder::new().add(Camera::legacy(v3(cam.origin), v3(cam.focus), cam.zoom)),
     );
     comments.push((
         i,
@@ -125,6 +121,8 @@ pub fn import(scene: &LegacyScene, scene_dir: &Path) -> Imported {
                         rotate: DVec3::ZERO,
                         translate: DVec3::ZERO,
                         smooth: false,
+                        to_world: Default::default(),
+                        flip_normals: false,
                     })
                     .add(Solid { color: DVec3::ONE });
                 let i = spawn(&mut world, &mut b);

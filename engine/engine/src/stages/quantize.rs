@@ -3,7 +3,7 @@
 use raystage_core::{RenderSettings, Rgb};
 
 use crate::output::Quantized;
-use crate::output::{RowDither, quantize_dither};
+use crate::output::{RowDither, quantize_dither_with};
 use crate::{
     Buffer, Film, Phase, PixelColors, Resources, RowSink, SampleRadiance, Slot, Stage,
     StageContext, StageError, StageExt,
@@ -28,7 +28,7 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
         .resources
         .get::<Film>()
         .ok_or_else(|| StageError::new("no film was rendered"))?;
-    let q = quantize_dither(film, cx.settings.levels);
+    let q = quantize_dither_with(film, cx.settings.levels, cx.settings.transfer);
     cx.resources.insert(q);
     Ok(())
 }
@@ -36,11 +36,10 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 /// The streamed form: each band is dithered once the bands above it are, while the rest of
 /// the frame renders (what is left after the tiles is the last band's rows).
 fn sink(settings: &RenderSettings) -> Box<dyn RowSink> {
-    Box::new(RowDither::new(
-        settings.width,
-        settings.height,
-        settings.levels,
-    ))
+    Box::new(
+        RowDither::new(settings.width, settings.height, settings.levels)
+            .with_transfer(settings.transfer),
+    )
 }
 
 impl RowSink for RowDither {

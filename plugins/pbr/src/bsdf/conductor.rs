@@ -1,0 +1,1 @@
+//! Mitsuba's `conductor` (to be written).

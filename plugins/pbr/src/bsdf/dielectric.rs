@@ -1,0 +1,1 @@
+//! Mitsuba's `dielectric` (to be written).

@@ -1,0 +1,1 @@
+//! Mitsuba's `fresnel` (to be written).

@@ -1,0 +1,1 @@
+//! Mitsuba's `microfacet` (to be written).

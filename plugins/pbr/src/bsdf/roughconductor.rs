@@ -1,0 +1,1 @@
+//! Mitsuba's `roughconductor` (to be written).

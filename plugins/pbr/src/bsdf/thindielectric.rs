@@ -1,0 +1,1 @@
+//! Mitsuba's `thindielectric` (to be written).
