@@ -124,6 +124,26 @@ impl Dump for FrameCapture {
             let (img, _) = heat_image(&depths);
             out.push(save_rgb(dir, "reflection-depth.png", w, h, &img)?);
         }
+        if !b.albedo.is_empty() {
+            let srgb = |v: f32| {
+                let e = raystage_core::FilmTransfer::Srgb.encode(f64::from(v));
+                (e.clamp(0.0, 1.0) * 255.0) as u8
+            };
+            let img: Vec<u8> = b.albedo.iter().flat_map(|c| c.map(srgb)).collect();
+            out.push(save_rgb(dir, "albedo.png", w, h, &img)?);
+            for k in 0..crate::frame::BOUNCE_IMAGES {
+                let img: Vec<u8> = b.bounces.iter().flat_map(|c| c[k].map(srgb)).collect();
+                let name = if k + 1 == crate::frame::BOUNCE_IMAGES {
+                    format!("bounce-{k}-and-more.png")
+                } else {
+                    format!("bounce-{k}.png")
+                };
+                out.push(save_rgb(dir, &name, w, h, &img)?);
+            }
+            let depths: Vec<f64> = b.reflection_depth.iter().map(|&d| f64::from(d)).collect();
+            let (img, _) = heat_image(&depths);
+            out.push(save_rgb(dir, "path-length.png", w, h, &img)?);
+        }
         if !b.variance.is_empty() {
             // sqrt: the standard deviation reads better than the variance.
             let sd: Vec<f64> = b
@@ -253,6 +273,19 @@ pub fn dump_shade(resources: &Resources, dir: &Path) -> Result<Vec<PathBuf>, Str
     dump_part(resources, dir, |p, b| {
         p.direct = b.direct;
         p.light_samples = b.light_samples;
+        p.reflection_depth = b.reflection_depth;
+    })
+}
+
+/// Dump of a path-tracing stage: albedo, per-bounce radiance (sRGB-encoded), the longest
+/// path per pixel, with the cast's depth and normal images beside them.
+pub fn dump_path(resources: &Resources, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    dump_part(resources, dir, |p, b| {
+        p.depth = b.depth;
+        p.normal = b.normal;
+        p.object = b.object;
+        p.albedo = b.albedo;
+        p.bounces = b.bounces;
         p.reflection_depth = b.reflection_depth;
     })
 }

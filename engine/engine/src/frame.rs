@@ -69,7 +69,15 @@ pub struct CaptureBuffers {
     pub reflection_depth: Vec<u8>,
     /// Mean over channels of the sample variance of the pixel (resolve).
     pub variance: Vec<f32>,
+    /// Albedo of the first sample's primary hit (a path-tracing integrator).
+    pub albedo: Vec<[f32; 3]>,
+    /// Mean radiance of the paths that reached an emitter after 0, 1, 2, 3 and 4 or more
+    /// bounces (a path-tracing integrator): emitters seen directly, direct light, ...
+    pub bounces: Vec<[[f32; 3]; BOUNCE_IMAGES]>,
 }
+
+/// Number of per-bounce images in [`CaptureBuffers::bounces`] (the last holds the rest).
+pub const BOUNCE_IMAGES: usize = 5;
 
 impl CaptureBuffers {
     fn clear(&mut self) {
@@ -80,6 +88,8 @@ impl CaptureBuffers {
         self.light_samples.clear();
         self.reflection_depth.clear();
         self.variance.clear();
+        self.albedo.clear();
+        self.bounces.clear();
     }
 }
 

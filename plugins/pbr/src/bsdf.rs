@@ -111,8 +111,14 @@ pub trait BsdfComponent:
 pub struct BsdfKind {
     /// The component's scene-file name.
     pub component: &'static str,
+    /// How many entities have the component.
+    pub count: fn(&World) -> usize,
     /// The entity's BSDF if it has this kind's component.
     pub build: fn(&World, Entity, &mut BuildContext<'_>) -> Option<Result<Arc<dyn Bsdf>, String>>,
+}
+
+fn count<C: BsdfComponent>(world: &World) -> usize {
+    world.query::<&C>().iter().count()
 }
 
 fn build_from<C: BsdfComponent>(
@@ -138,6 +144,7 @@ impl RegisterBsdf for EngineBuilder {
             name,
             BsdfKind {
                 component: name,
+                count: count::<C>,
                 build: build_from::<C>,
             },
         )

@@ -145,12 +145,18 @@ pub struct EmitterType {
     pub component: &'static str,
     /// Whether the entity has this kind's component.
     pub present: fn(&World, Entity) -> bool,
+    /// How many entities have the component.
+    pub count: fn(&World) -> usize,
     /// The entity's emitter.
     pub build: fn(&mut EmitterContext<'_>) -> Option<Result<Arc<dyn Emitter>, String>>,
 }
 
 fn present<C: EmitterComponent>(world: &World, e: Entity) -> bool {
     world.get::<&C>(e).is_ok()
+}
+
+fn count<C: EmitterComponent>(world: &World) -> usize {
+    world.query::<&C>().iter().count()
 }
 
 fn build_from<C: EmitterComponent>(
@@ -175,6 +181,7 @@ impl RegisterEmitter for EngineBuilder {
             EmitterType {
                 component: name,
                 present: present::<C>,
+                count: count::<C>,
                 build: build_from::<C>,
             },
         )

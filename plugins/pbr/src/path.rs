@@ -8,6 +8,7 @@ use std::f64::consts::PI;
 
 use raystage_core::float::offset_ray_origin;
 use raystage_core::{DVec2, DVec3, Ray, Rgb, Sampler, SceneHit, SurfaceHit, UvKind};
+use raystage_engine::frame::BOUNCE_IMAGES;
 use raystage_engine::{
     Buffer, CameraRays, FrameContext, Phase, PrimaryHits, SampleRadiance, SceneGeometry, Stage,
     StageExt, Tile, integrator_is,
@@ -29,6 +30,7 @@ pub fn stage() -> Stage {
         .needs::<SceneGeometry>()
         .needs::<PbrScene>()
         .writes::<Buffer<SampleRadiance>>()
+        .dump(raystage_engine::dump::dump_path)
 }
 
 fn shade(frame: &FrameContext<'_>, tile: &mut Tile) {
@@ -37,24 +39,49 @@ fn shade(frame: &FrameContext<'_>, tile: &mut Tile) {
     let mut out = tile.buffers.take::<SampleRadiance>();
     let spp = frame.spp as usize;
     let mut stats = PathStats::default();
+    let mut capture = tile.capture.take();
     for i in 0..tile.pixel_count() {
         let pixel = frame.samples.pixel(tile.global_pixel(i));
+        let mut bounces = [Rgb::ZERO; BOUNCE_IMAGES];
+        let mut longest = 0;
         for s in 0..spp {
             let k = i * spp + s;
             let mut sampler = pixel.sampler(s as u32).after_camera();
+            let (ray, hit) = (tile.ray(k), tile.hit(k));
             let l = trace(
                 scene,
                 geometry,
-                tile.ray(k),
-                tile.hit(k),
+                ray,
+                hit,
                 &mut sampler,
                 &mut stats,
+                capture.as_ref().map(|_| &mut bounces),
             );
             let finite = l.is_finite();
             out.samples.push(if finite { l } else { Rgb::ZERO });
             out.valid.push(finite);
+            longest = longest.max(stats.last_length);
+            if s == 0
+                && let Some(c) = &mut capture
+            {
+                let albedo = hit.map_or(Rgb::ZERO, |h| {
+                    let surf = geometry.surface(&ray, &h);
+                    let sp = ShadingPoint {
+                        uv: mitsuba_uv(&surf),
+                    };
+                    scene.bsdf(h.object).albedo(&sp)
+                });
+                c.albedo.push(albedo.as_vec3().to_array());
+            }
+        }
+        if let Some(c) = &mut capture {
+            let inv = 1.0 / spp.max(1) as f64;
+            c.bounces
+                .push(bounces.map(|b| (b * inv).as_vec3().to_array()));
+            c.reflection_depth.push(longest.min(255) as u8);
         }
     }
+    tile.capture = capture;
     tile.counters.shadow_rays += stats.shadow_rays;
     tile.counters.reflection_rays += stats.bounce_rays;
     tile.counters.light_samples += stats.light_samples;
@@ -67,6 +94,8 @@ struct PathStats {
     shadow_rays: u64,
     bounce_rays: u64,
     light_samples: u64,
+    /// Surface interactions of the last path traced.
+    last_length: u32,
 }
 
 /// The power heuristic's weight of a strategy of density `a` against one of density `b`.
@@ -113,6 +142,7 @@ fn trace(
     mut hit: Option<SceneHit>,
     sampler: &mut Sampler,
     stats: &mut PathStats,
+    mut bounces: Option<&mut [Rgb; BOUNCE_IMAGES]>,
 ) -> Rgb {
     let settings = scene.settings;
     let max_depth = if settings.max_depth < 0 {
@@ -149,7 +179,9 @@ fn trace(
                 let le = env.eval(&e);
                 if le != Rgb::ZERO {
                     let pdf = prev.map_or(0.0, |b| env.pdf(&Reference { p: b.p }, &e));
-                    result += throughput * le * weight_of(prev, pdf);
+                    let c = throughput * le * weight_of(prev, pdf);
+                    result += c;
+                    add_bounce(&mut bounces, depth, c);
                 }
             }
             break;
@@ -168,7 +200,9 @@ fn trace(
             let le = em.eval(&e);
             if le != Rgb::ZERO {
                 let pdf = prev.map_or(0.0, |b| em.pdf(&Reference { p: b.p }, &e));
-                result += throughput * le * weight_of(prev, pdf);
+                let c = throughput * le * weight_of(prev, pdf);
+                result += c;
+                add_bounce(&mut bounces, depth, c);
             }
         }
         if depth.saturating_add(1) >= max_depth {
@@ -204,7 +238,9 @@ fn trace(
                         } else {
                             mis(es.pdf * select_pdf, bsdf.pdf(&sp, wi, wo))
                         };
-                        result += throughput * f * es.weight * (w / select_pdf);
+                        let c = throughput * f * es.weight * (w / select_pdf);
+                        result += c;
+                        add_bounce(&mut bounces, depth + 1, c);
                     }
                 }
             }
@@ -242,5 +278,14 @@ fn trace(
         stats.bounce_rays += 1;
         hit = geometry.closest(&ray, f64::INFINITY);
     }
+    stats.last_length = depth;
     result
+}
+
+/// Adds a contribution of a path with `depth` bounces to the per-bounce images.
+#[inline]
+fn add_bounce(bounces: &mut Option<&mut [Rgb; BOUNCE_IMAGES]>, depth: u32, c: Rgb) {
+    if let Some(b) = bounces {
+        b[(depth as usize).min(BOUNCE_IMAGES - 1)] += c;
+    }
 }

@@ -137,6 +137,55 @@ pub fn stage() -> Stage {
         .reads::<SceneSource>()
         .reads::<PlacedMeshes>()
         .writes::<PbrScene>()
+        .details(details)
+}
+
+/// What the plan says the scene needs: BSDF and emitter kinds present, and what that turns
+/// on in the integrator (emitter sampling, the environment).
+fn details(p: &raystage_engine::PlanInput<'_>) -> Vec<String> {
+    let list = |counts: Vec<(&str, usize)>| {
+        let parts: Vec<String> = counts
+            .into_iter()
+            .filter(|(_, n)| *n > 0)
+            .map(|(name, n)| format!("{name} x{n}"))
+            .collect();
+        if parts.is_empty() {
+            "none".to_string()
+        } else {
+            parts.join(", ")
+        }
+    };
+    let bsdfs = p
+        .registries
+        .get::<BsdfKind>()
+        .map(|r| {
+            r.iter()
+                .map(|e| (e.value.component, (e.value.count)(p.world)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let emitters: Vec<(&str, usize)> = p
+        .registries
+        .get::<EmitterType>()
+        .map(|r| {
+            r.iter()
+                .map(|e| (e.value.component, (e.value.count)(p.world)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let total: usize = emitters.iter().map(|e| e.1).sum();
+    vec![
+        format!("BSDFs: {} (objects without one: diffuse 0.5)", list(bsdfs)),
+        format!(
+            "emitters: {}{}",
+            list(emitters),
+            if total == 0 {
+                ": no emitter sampling, the image is black"
+            } else {
+                ""
+            }
+        ),
+    ]
 }
 
 fn entity_error(world: &World, e: Entity, what: &str, message: &str) -> StageError {
@@ -148,6 +197,14 @@ fn entity_error(world: &World, e: Entity, what: &str, message: &str) -> StageErr
 }
 
 fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
+    if let (raystage_core::SampleMethod::Uniform, Some(n)) =
+        (cx.settings.sample_method, cx.settings.samples)
+    {
+        return Err(StageError::new(format!(
+            "settings: samples: {n} takes random sample positions (sample_method: Random); the \
+             Uniform grid takes supersample x supersample samples and ignores `samples`"
+        )));
+    }
     let source = cx
         .resources
         .get::<SceneSource>()

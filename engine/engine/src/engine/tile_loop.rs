@@ -132,6 +132,9 @@ impl Engine {
                         at,
                     );
                     scatter(&mut band.variance, &t.variance, band_pixels, 0.0, at);
+                    scatter(&mut band.albedo, &t.albedo, band_pixels, [0.0; 3], at);
+                    let none = [[0.0; 3]; crate::frame::BOUNCE_IMAGES];
+                    scatter(&mut band.bounces, &t.bounces, band_pixels, none, at);
                 }
                 x0 += tw;
             }
@@ -228,6 +231,8 @@ impl Engine {
                 b.light_samples.extend(band.light_samples);
                 b.reflection_depth.extend(band.reflection_depth);
                 b.variance.extend(band.variance);
+                b.albedo.extend(band.albedo);
+                b.bounces.extend(band.bounces);
             }
         }
         (
