@@ -25,22 +25,26 @@
 //!
 //! One module per contract, each a builder with `run()`:
 //!
+//! - [`bsdf`]: [`BsdfContract`], for BSDFs behind the minimal [`BsdfUnderTest`] trait
+//!   (so that this crate need not depend on the plugin that defines them): Mitsuba's
+//!   chi-square test of `sample` against `pdf`, `eval / pdf` against the sample weight,
+//!   energy and reciprocity;
 //! - [`shape`]: [`ShapeContract`], for [`raystage_core::Shape`];
 //! - [`texture`]: [`TextureContract`], for [`raystage_core::Texture`].
 //!
 //! Contracts for lights, materials and integrators go in their own files the same way
-//! (`light.rs`, `material.rs`, `integrator.rs`): a builder over a strategy of cases, checks
-//! that return [`TestCaseError`](proptest::test_runner::TestCaseError)s, and [`run_cases`]
-//! to run them. For a BSDF, the pbrt-style consistency checks: sampled directions have a
-//! positive `pdf` equal to the one `pdf()` reports, `f` of a sample equals `eval` of its
-//! direction, and the `pdf` integrates to one over the sphere (a chi-square test of the
-//! samples against it).
+//! (`light.rs`, `integrator.rs`): a builder over a strategy of cases, checks that return
+//! [`TestCaseError`](proptest::test_runner::TestCaseError)s, and [`run_cases`] to run them.
+//! The BSDF contract is statistical rather than property-based: a list of cases, each tested
+//! with a million deterministic samples.
 
 #![warn(missing_docs)]
 
+pub mod bsdf;
 pub mod shape;
 pub mod texture;
 
+pub use bsdf::{BsdfContract, BsdfUnderTest, Sampled};
 pub use shape::{ShapeContract, SurfacePoint};
 pub use texture::TextureContract;
 

@@ -47,6 +47,10 @@ impl Plugin<Render> for PbrPlugin {
         );
         b.register_component::<PathIntegrator>("PathIntegrator");
         b.register_bsdf::<bsdf::diffuse::Diffuse>("Diffuse");
+        b.register_bsdf::<bsdf::conductor::Conductor>("Conductor")
+            .register_bsdf::<bsdf::roughconductor::RoughConductor>("RoughConductor")
+            .register_bsdf::<bsdf::dielectric::Dielectric>("Dielectric")
+            .register_bsdf::<bsdf::thindielectric::ThinDielectric>("ThinDielectric");
         b.register_component::<bsdf::twosided::TwoSided>("TwoSided");
         b.register_emitter::<emitter::area::AreaEmitter>("AreaEmitter")
             .register_emitter::<emitter::point::PointEmitter>("PointEmitter")
