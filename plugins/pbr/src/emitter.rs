@@ -148,8 +148,11 @@ pub struct EmitterType {
     /// How many entities have the component.
     pub count: fn(&World) -> usize,
     /// The entity's emitter.
-    pub build: fn(&mut EmitterContext<'_>) -> Option<Result<Arc<dyn Emitter>, String>>,
+    pub build: BuildFn,
 }
+
+/// [`EmitterType::build`]: `None` without the component, else the emitter or why not.
+pub type BuildFn = fn(&mut EmitterContext<'_>) -> Option<Result<Arc<dyn Emitter>, String>>;
 
 fn present<C: EmitterComponent>(world: &World, e: Entity) -> bool {
     world.get::<&C>(e).is_ok()

@@ -110,8 +110,11 @@ impl PbrScene {
 #[derive(Clone, Copy)]
 pub struct SurfaceSamplerKind {
     /// The entity's sampler if it has the shape's component.
-    pub build: fn(&World, Entity) -> Option<Result<Arc<dyn SurfaceSampler>, String>>,
+    pub build: SamplerFn,
 }
+
+/// [`SurfaceSamplerKind::build`]: `None` without the shape's component.
+pub type SamplerFn = fn(&World, Entity) -> Option<Result<Arc<dyn SurfaceSampler>, String>>;
 
 fn sphere_sampler(world: &World, e: Entity) -> Option<Result<Arc<dyn SurfaceSampler>, String>> {
     let s = world.get::<&raystage_shapes::Sphere>(e).ok()?;

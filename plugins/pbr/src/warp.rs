@@ -68,7 +68,8 @@ pub fn square_to_triangle(u: DVec2) -> DVec2 {
         let b1 = u.y / 2.0;
         (u.x - b1, b1)
     };
-    DVec2::new(b1, 1.0 - b0 - b1)
+    // b2 = 1 - b0 - b1 can round to a tiny negative.
+    DVec2::new(b1, (1.0 - b0 - b1).max(0.0))
 }
 
 #[cfg(test)]
