@@ -114,8 +114,14 @@ pub struct BsdfKind {
     /// How many entities have the component.
     pub count: fn(&World) -> usize,
     /// The entity's BSDF if it has this kind's component.
-    pub build: fn(&World, Entity, &mut BuildContext<'_>) -> Option<Result<Arc<dyn Bsdf>, String>>,
+    pub build: BuildFn,
 }
+
+/// [`BsdfKind::build`]: `None` without the component, else the built BSDF or why not.
+pub type BuildFn = fn(&World, Entity, &mut BuildContext<'_>) -> Option<BuildResult>;
+
+/// A built BSDF or why it could not be built.
+pub type BuildResult = Result<Arc<dyn Bsdf>, String>;
 
 fn count<C: BsdfComponent>(world: &World) -> usize {
     world.query::<&C>().iter().count()
