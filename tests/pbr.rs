@@ -189,3 +189,23 @@ fn huge_radiance_and_grazing_views_stay_finite() {
     );
     assert!(film.pixels.iter().any(|p| p.max_element() > 0.0), "lit");
 }
+
+#[test]
+fn a_camera_inside_glass_sees_finite_light() {
+    // The camera sits inside a glass sphere (ior 1.5) under a constant sky: paths leave
+    // through the surface from inside (total internal reflection at grazing angles).
+    let ron = r#"Scene(version: 2,
+  settings: (width: 24, height: 24, sample_method: Random, samples: 16, integrator: "path"),
+  entities: [
+    { "PathIntegrator": (max_depth: 64, rr_depth: 8) },
+    { "Camera": (look_at: (origin: (0.2, 0.1, 0), target: (1, 0.3, 3), up: (0, 1, 0)), fov: 80) },
+    { "Sphere": (center: (0, 0, 0), radius: 2), "Dielectric": (int_ior: 1.5, ext_ior: 1) },
+    { "ConstantEmitter": (radiance: (1, 1, 1)) },
+  ])"#;
+    let (film, report) = render(ron);
+    assert_eq!(report.counters.nonfinite_dropped, 0);
+    // Lossless glass around the camera: what it sees is the sky's radiance, scaled by up
+    // to 1.5^2 where it refracts in (Mitsuba's radiance convention), never more.
+    let (mean, _) = pixel_mean(&film);
+    assert!(mean.min_element() > 0.5 && mean.max_element() < 2.25 + 1e-9, "{mean}");
+}
