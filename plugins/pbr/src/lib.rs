@@ -50,7 +50,8 @@ impl Plugin<Render> for PbrPlugin {
         b.register_component::<bsdf::twosided::TwoSided>("TwoSided");
         b.register_emitter::<emitter::area::AreaEmitter>("AreaEmitter")
             .register_emitter::<emitter::point::PointEmitter>("PointEmitter")
-            .register_emitter::<emitter::constant::ConstantEmitter>("ConstantEmitter");
+            .register_emitter::<emitter::constant::ConstantEmitter>("ConstantEmitter")
+            .register_emitter::<emitter::envmap::EnvMap>("EnvMap");
         b.add_stage(scene::stage()).add_stage(path::stage());
     }
 }

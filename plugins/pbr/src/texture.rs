@@ -3,6 +3,7 @@
 
 pub mod bitmap;
 pub mod checkerboard;
+pub mod image_file;
 
 use std::collections::HashMap;
 use std::path::PathBuf;

@@ -1,12 +1,20 @@
-//! Mitsuba's `bitmap` texture: an image file looked up bilinearly with repeat wrapping;
-//! 8-bit images are sRGB-encoded and decoded to linear (unless `raw`).
+//! Mitsuba's `bitmap` texture: an image file looked up bilinearly with repeat wrapping.
+//! PNG/JPEG (8 or 16 bits) are sRGB-encoded and decoded to linear unless `raw`; EXR, HDR
+//! and PFM are linear ([`super::image_file`] reads them all).
+//!
+//! Checked against Mitsuba 3.9.1 by evaluating `bitmap` textures of small generated images
+//! (EXR, 8- and 16-bit PNG, JPEG) at chosen uv: row 0 of the image is at v = 0 (v points
+//! down the image), texel centres sit at `((x + 0.5) / w, (y + 0.5) / h)`, bilinear
+//! interpolation wraps across the edges (`repeat`), `nearest` picks the texel containing
+//! uv, and 8-bit values decode with the exact sRGB curve (16-bit ones agree to 3e-4
+//! relative: Mitsuba approximates the curve there).
 
-use std::path::Path;
 use std::sync::Arc;
 
 use raystage_core::{DVec2, DVec3, Rgb, Transform};
 use serde::{Deserialize, Serialize};
 
+pub use super::image_file::{BitmapImage, srgb_to_linear};
 use super::{ColorTexture, TextureCache};
 
 /// An image texture.
@@ -18,9 +26,10 @@ use super::{ColorTexture, TextureCache};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bitmap {
-    /// Image file (PNG or JPEG), relative to the scene file.
+    /// Image file (PNG, JPEG, EXR, HDR or PFM), relative to the scene file.
     pub path: String,
-    /// Use 8-bit values as they are (linear data) instead of decoding sRGB.
+    /// Use 8- and 16-bit values as they are (linear data) instead of decoding sRGB; no
+    /// effect on the float formats.
     #[serde(default)]
     pub raw: bool,
     /// Lookup filter.
@@ -41,56 +50,10 @@ pub enum Filter {
     Nearest,
 }
 
-/// Decoded linear RGB texels, row 0 at the top.
-#[derive(Debug)]
-pub struct BitmapImage {
-    /// Width in texels.
-    pub width: u32,
-    /// Height in texels.
-    pub height: u32,
-    /// Row-major linear RGB.
-    pub texels: Vec<[f32; 3]>,
-}
-
-/// sRGB transfer function to linear.
-#[must_use]
-pub fn srgb_to_linear(v: f64) -> f64 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 impl BitmapImage {
-    /// Decodes an image file; 8- and 16-bit values are sRGB-decoded unless `raw`.
-    pub fn load(path: &Path, raw: bool) -> Result<Self, String> {
-        let img = image::ImageReader::open(path)
-            .and_then(|r| r.with_guessed_format())
-            .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?
-            .decode()
-            .map_err(|e| format!("cannot decode `{}`: {e}", path.display()))?
-            .to_rgb32f();
-        let (width, height) = img.dimensions();
-        let decode = |v: f32| {
-            if raw {
-                v
-            } else {
-                srgb_to_linear(f64::from(v)) as f32
-            }
-        };
-        let texels = img
-            .pixels()
-            .map(|p| [decode(p[0]), decode(p[1]), decode(p[2])])
-            .collect();
-        Ok(Self {
-            width,
-            height,
-            texels,
-        })
-    }
-
-    fn texel(&self, x: i64, y: i64) -> Rgb {
+    /// The texel at column `x`, row `y`, both wrapped (repeat).
+    #[inline]
+    fn wrapped(&self, x: i64, y: i64) -> Rgb {
         let (w, h) = (i64::from(self.width), i64::from(self.height));
         let (x, y) = (x.rem_euclid(w), y.rem_euclid(h));
         let t = self.texels[(y * w + x) as usize];
@@ -117,46 +80,55 @@ impl Bitmap {
 
     /// Decodes the image (once per file and `raw`, through `cache`).
     pub fn build(&self, cache: &mut TextureCache) -> Result<BitmapTexture, String> {
-        let path = cache.resolve(&self.path)?;
-        let key = (path.canonicalize().unwrap_or(path.clone()), self.raw);
-        let image = match cache.images.get(&key) {
-            Some(i) => Arc::clone(i),
-            None => {
-                let i = Arc::new(BitmapImage::load(&path, self.raw)?);
-                cache.images.insert(key, Arc::clone(&i));
-                i
-            }
-        };
-        Ok(BitmapTexture {
+        let image = super::image_file::cached_image(cache, &self.path, self.raw)?;
+        Ok(BitmapTexture::new(
             image,
-            filter: self.filter,
-            to_uv: self.to_uv.try_affine()?,
-        })
+            self.filter,
+            self.to_uv.try_affine()?,
+        ))
+    }
+}
+
+impl BitmapTexture {
+    /// A texture over a decoded image.
+    #[must_use]
+    pub fn new(image: Arc<BitmapImage>, filter: Filter, to_uv: glam::DAffine3) -> Self {
+        Self {
+            image,
+            filter,
+            to_uv,
+        }
     }
 }
 
 impl ColorTexture for BitmapTexture {
     fn eval(&self, uv: DVec2) -> Rgb {
         let p = self.to_uv.transform_point3(DVec3::new(uv.x, uv.y, 0.0));
-        let (w, h) = (f64::from(self.image.width), f64::from(self.image.height));
-        // Texel centres sit at half-integers.
-        let (x, y) = (p.x * w - 0.5, p.y * h - 0.5);
-        if !(x.is_finite() && y.is_finite()) {
+        if !(p.x.is_finite() && p.y.is_finite()) {
             return Rgb::ZERO;
         }
+        // Wrap first so that texel indices stay small whatever uv is.
+        let (u, v) = (p.x - p.x.floor(), p.y - p.y.floor());
+        let (w, h) = (f64::from(self.image.width), f64::from(self.image.height));
+        // Texel centres sit at half-integers.
+        let (x, y) = (u * w - 0.5, v * h - 0.5);
         match self.filter {
             Filter::Nearest => self
                 .image
-                .texel((x + 0.5).floor() as i64, (y + 0.5).floor() as i64),
+                .wrapped((x + 0.5).floor() as i64, (y + 0.5).floor() as i64),
             Filter::Bilinear => {
                 let (x0, y0) = (x.floor(), y.floor());
                 let (fx, fy) = (x - x0, y - y0);
                 let (x0, y0) = (x0 as i64, y0 as i64);
-                let top = self.image.texel(x0, y0) * (1.0 - fx) + self.image.texel(x0 + 1, y0) * fx;
-                let bottom = self.image.texel(x0, y0 + 1) * (1.0 - fx)
-                    + self.image.texel(x0 + 1, y0 + 1) * fx;
+                let im = &self.image;
+                let top = im.wrapped(x0, y0) * (1.0 - fx) + im.wrapped(x0 + 1, y0) * fx;
+                let bottom = im.wrapped(x0, y0 + 1) * (1.0 - fx) + im.wrapped(x0 + 1, y0 + 1) * fx;
                 top * (1.0 - fy) + bottom * fy
             }
         }
     }
 }
+
+#[cfg(test)]
+#[path = "bitmap_tests.rs"]
+mod tests;
