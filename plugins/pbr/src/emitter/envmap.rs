@@ -14,6 +14,11 @@
 //!   exactly `+y`, row `h - 1` exactly `-y`), clamped;
 //! - the value is bilinear in `(x, y)`, times `scale`.
 //!
+//! (Mitsuba 3.9.1 places the rows of a map only 2 texels high at `v = 0` and `1/2`, black
+//! below: an edge case it seems not to intend; raystage keeps the rule above for every
+//! height.) A white diffuse sphere under a sky falling linearly in `theta` renders the same
+//! in both (see `tests/envmap.rs`).
+//!
 //! **Sampling**: a piecewise-constant density over `(u, v)` cells, `w` columns (each one
 //! texel wide, centred on it) by `h - 1` rows (each between two texel rows), so that a cell
 //! sees exactly the texels its bilinear values mix. A cell's weight is the exact mean of the
