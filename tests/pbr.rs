@@ -207,5 +207,8 @@ fn a_camera_inside_glass_sees_finite_light() {
     // Lossless glass around the camera: what it sees is the sky's radiance, scaled by up
     // to 1.5^2 where it refracts in (Mitsuba's radiance convention), never more.
     let (mean, _) = pixel_mean(&film);
-    assert!(mean.min_element() > 0.5 && mean.max_element() < 2.25 + 1e-9, "{mean}");
+    assert!(
+        mean.min_element() > 0.5 && mean.max_element() < 2.25 + 1e-9,
+        "{mean}"
+    );
 }

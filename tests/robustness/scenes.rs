@@ -293,6 +293,7 @@ fn scene_million_copies_of_one_triangle_in_a_mesh() {
         smooth: false,
         to_world: Default::default(),
         flip_normals: false,
+        vertex_normals: Default::default(),
     },));
     let start = std::time::Instant::now();
     let (film, c) = render(w, small(6, 4));

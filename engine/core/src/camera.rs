@@ -23,27 +23,64 @@ use crate::Ray;
 /// ```ron
 /// { "Camera": (look_at: (origin: (0, -5, 1), target: (0, 0, 1), up: (0, 0, 1)), fov: 40) }
 /// ```
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Camera {
     /// Eye position (legacy form).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default)]
     pub origin: DVec3,
     /// View direction (legacy form); any length, not parallel to the z axis.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub direction: Option<DVec3>,
     /// Image plane width is `1 / zoom` (legacy form); must be > 0.
-    #[serde(default = "one", skip_serializing_if = "is_one")]
+    #[serde(default = "one")]
     pub zoom: f64,
     /// Eye, target and up (conventional form).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub look_at: Option<LookAt>,
     /// Field of view in degrees along `fov_axis`, in (0, 180) (conventional form).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub fov: Option<f64>,
     /// Which image extent `fov` spans.
-    #[serde(default, skip_serializing_if = "FovAxis::is_default")]
+    #[serde(default)]
     pub fov_axis: FovAxis,
+}
+
+/// The fields of each form as scene files write them (optional values bare).
+#[derive(Serialize)]
+#[serde(rename = "Camera")]
+struct LegacyForm {
+    origin: DVec3,
+    direction: DVec3,
+    zoom: f64,
+}
+
+#[derive(Serialize)]
+#[serde(rename = "Camera")]
+struct LookAtForm {
+    look_at: LookAt,
+    fov: f64,
+    #[serde(skip_serializing_if = "FovAxis::is_default")]
+    fov_axis: FovAxis,
+}
+
+impl Serialize for Camera {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match (self.direction, self.look_at, self.fov) {
+            (_, Some(look_at), Some(fov)) => LookAtForm {
+                look_at,
+                fov,
+                fov_axis: self.fov_axis,
+            }
+            .serialize(s),
+            (direction, _, _) => LegacyForm {
+                origin: self.origin,
+                direction: direction.unwrap_or_default(),
+                zoom: self.zoom,
+            }
+            .serialize(s),
+        }
+    }
 }
 
 /// A look-at frame: the camera at `origin` looks at `target`, `up` is the image's up.
@@ -79,6 +116,7 @@ pub enum FovAxis {
 }
 
 impl FovAxis {
+    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if signature
     fn is_default(&self) -> bool {
         *self == Self::X
     }
@@ -99,16 +137,6 @@ impl FovAxis {
 
 fn one() -> f64 {
     1.0
-}
-
-#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if signature
-fn is_one(v: &f64) -> bool {
-    *v == 1.0
-}
-
-#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if signature
-fn is_zero(v: &DVec3) -> bool {
-    *v == DVec3::ZERO
 }
 
 /// Why a camera has no usable basis.

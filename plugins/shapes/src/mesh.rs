@@ -49,6 +49,26 @@ pub struct Mesh {
     /// emitters face the other side).
     #[serde(default, skip_serializing_if = "is_false")]
     pub flip_normals: bool,
+    /// How vertex normals are computed for a file without them: `Area` weights each face's
+    /// normal by its area (the default), `Angle` by its angle at the vertex (Mitsuba's rule).
+    #[serde(default, skip_serializing_if = "VertexNormals::is_area")]
+    pub vertex_normals: VertexNormals,
+}
+
+/// The weighting of face normals in computed vertex normals ([`Mesh::vertex_normals`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum VertexNormals {
+    /// Each face's normal weighted by its area.
+    #[default]
+    Area,
+    /// Each face's unit normal weighted by its angle at the vertex (Mitsuba 3).
+    Angle,
+}
+
+impl VertexNormals {
+    fn is_area(&self) -> bool {
+        *self == Self::Area
+    }
 }
 
 #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if signature
@@ -133,8 +153,9 @@ pub struct MeshData {
 }
 
 impl MeshData {
-    /// Reads and indexes an OBJ file and builds its BVH.
-    pub fn load(path: PathBuf) -> Result<Self, String> {
+    /// Reads and indexes an OBJ file and builds its BVH; vertex normals missing from the
+    /// file are computed with `weighting`.
+    pub fn load(path: PathBuf, weighting: VertexNormals) -> Result<Self, String> {
         let obj = raystage_legacy::obj::read_obj(&path).map_err(|e| match &e {
             raystage_legacy::LegacyError::Parse(d) => d
                 .iter()
@@ -163,13 +184,20 @@ impl MeshData {
                 obj.triangles.iter().filter_map(|t| t.vn).collect(),
             )
         } else {
-            // No normals in the file: area-weighted vertex normals, so `smooth` still works.
+            // No normals in the file: computed vertex normals, so `smooth` still works.
             let mut acc = vec![DVec3::ZERO; positions.len()];
             for t in &triangles {
-                let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
-                let n = (b - a).cross(c - a);
-                for &i in t {
-                    acc[i as usize] += n;
+                let p = t.map(|i| positions[i as usize].as_dvec3());
+                let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                for (k, &i) in t.iter().enumerate() {
+                    acc[i as usize] += match weighting {
+                        VertexNormals::Area => n,
+                        VertexNormals::Angle => {
+                            let e1 = p[(k + 1) % 3] - p[k];
+                            let e2 = p[(k + 2) % 3] - p[k];
+                            n.normalize_or_zero() * e1.angle_between(e2)
+                        }
+                    };
                 }
             }
             (

@@ -252,7 +252,8 @@ fn sphere_mesh() -> &'static (Arc<MeshData>, Vec<[DVec3; 3]>) {
             std::process::id()
         ));
         std::fs::write(&path, obj).unwrap();
-        let data = MeshData::load(path.clone()).unwrap();
+        let data =
+            MeshData::load(path.clone(), raystage_shapes::mesh::VertexNormals::Area).unwrap();
         std::fs::remove_file(&path).ok();
         let tris = f.iter().map(|t| t.map(|i| v[i])).collect();
         (Arc::new(data), tris)
@@ -290,6 +291,7 @@ fn meshes() -> impl Strategy<Value = MeshCase> {
                 smooth,
                 to_world: Default::default(),
                 flip_normals: false,
+                vertex_normals: Default::default(),
             };
             let (data, tris) = sphere_mesh();
             let m = mesh.transform();

@@ -123,6 +123,7 @@ pub fn import(scene: &LegacyScene, scene_dir: &Path) -> Imported {
                         smooth: false,
                         to_world: Default::default(),
                         flip_normals: false,
+                        vertex_normals: Default::default(),
                     })
                     .add(Solid { color: DVec3::ONE });
                 let i = spawn(&mut world, &mut b);

@@ -13,7 +13,7 @@ use raystage_engine::{
     SceneTables, Stage, StageContext, StageError, StageExt as _, With,
 };
 
-use super::{Mesh, MeshData, MeshInstance};
+use super::{Mesh, MeshData, MeshInstance, VertexNormals};
 
 /// A mesh as placed in the scene: what emitters need to sample its surface.
 #[derive(Clone)]
@@ -141,7 +141,7 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
         .cloned()
         .unwrap_or_default();
     let tables = cx.resources.need_mut::<SceneTables>();
-    let mut cache: HashMap<PathBuf, Arc<MeshData>> = HashMap::new();
+    let mut cache: HashMap<(PathBuf, VertexNormals), Arc<MeshData>> = HashMap::new();
     let mut table = ShapeTable::<MeshInstance>::new("mesh");
     let mut stats = MeshStats::default();
     let mut placed = Vec::new();
@@ -154,11 +154,15 @@ fn gather(cx: &mut StageContext<'_>) -> Result<(), StageError> {
                 list.join(", then ")
             ))
         })?;
-        let key = path.canonicalize().unwrap_or(path.clone());
+        let key = (
+            path.canonicalize().unwrap_or(path.clone()),
+            mesh.vertex_normals,
+        );
         let data = match cache.get(&key) {
             Some(d) => Arc::clone(d),
             None => {
-                let d = Arc::new(MeshData::load(path).map_err(StageError::new)?);
+                let d =
+                    Arc::new(MeshData::load(path, mesh.vertex_normals).map_err(StageError::new)?);
                 stats.meshes.push((
                     d.path.clone(),
                     d.triangle_count(),
