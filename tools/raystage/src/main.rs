@@ -23,7 +23,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene (RON or legacy .nic) to PPM, PNG or PFM.
+    /// Render a scene (RON, legacy .nic or Mitsuba 3 .xml) to PPM, PNG or PFM.
     Render {
         /// Scene file.
         scene: PathBuf,
@@ -76,14 +76,18 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
-    /// Convert a legacy .nic scene, or a RON scene of an older version, to a current RON world.
+    /// Convert a legacy .nic scene, a Mitsuba 3 .xml scene, or a RON scene of an older
+    /// version, to a current RON world.
     Convert {
-        /// Legacy or RON scene.
+        /// Legacy, Mitsuba XML or RON scene.
         input: PathBuf,
-        /// RON file to write (default for a .nic input: beside it, with extension .ron; a RON
-        /// input needs it).
+        /// RON file to write (default for a .nic or .xml input: beside it, with extension
+        /// .ron; a RON input needs it).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Set a Mitsuba scene parameter (`$NAME`), overriding its <default>.
+        #[arg(short = 'D', value_name = "NAME=VALUE")]
+        define: Vec<String>,
     },
 }
 
@@ -149,8 +153,19 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Convert { input, output } => {
+        Command::Convert {
+            input,
+            output,
+            define,
+        } => {
             let e = engine();
+            let defines = raystage::scene_load::parse_defines(&define)?;
+            let is_xml = input.extension().is_some_and(|x| x == "xml");
+            anyhow::ensure!(
+                is_xml || defines.is_empty(),
+                "-D parameters apply to Mitsuba XML scenes only; {} is not one",
+                input.display()
+            );
             let is_ron = input.extension().is_some_and(|x| x == "ron");
             anyhow::ensure!(
                 !is_ron || output.is_some(),
@@ -158,7 +173,9 @@ fn run(cli: Cli) -> Result<()> {
                 input.display()
             );
             let out = output.unwrap_or_else(|| input.with_extension("ron"));
-            let text = if is_ron {
+            let text = if is_xml {
+                raystage::scene_load::convert_mitsuba(&input, &out, &defines, &e)?
+            } else if is_ron {
                 raystage::scene_load::convert_ron(&input, &out, &e)?
             } else {
                 raystage::scene_load::convert_legacy(&input, &out, &e)?
@@ -318,6 +335,9 @@ struct RenderOptions {
     /// Write the per-pixel standard error of the mean as an image (.pfm, .png, .ppm).
     #[arg(long, value_name = "FILE")]
     error_image: Option<PathBuf>,
+    /// Set a Mitsuba scene parameter (`$NAME`), overriding its <default>.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    define: Vec<String>,
 }
 
 fn parse_sampler(s: &str) -> Result<raystage_core::SamplerKind, String> {
@@ -328,7 +348,8 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
     let (threads, seed, quiet) = (o.threads, o.seed, o.quiet);
     let pool = raystage::threads::pool(threads)?;
     let mut e = engine();
-    let loaded = load_scene(&mut e, scene)?;
+    let defines = raystage::scene_load::parse_defines(&o.define)?;
+    let loaded = raystage::scene_load::load_scene_with(&mut e, scene, &defines)?;
     if !quiet {
         for w in &loaded.warnings {
             eprintln!("{w}");

@@ -12,15 +12,18 @@ pub enum SceneFormat {
     Ron,
     /// The legacy `.nic` text format.
     Legacy,
+    /// A Mitsuba 3 XML scene (`.xml`), read through its RON translation.
+    Mitsuba,
 }
 
 impl SceneFormat {
-    /// By extension; otherwise by content (`Scene(` or `(` first means RON).
+    /// By extension; otherwise by content (`Scene(` or `(` first means RON, `<` XML).
     #[must_use]
     pub fn detect(path: &Path, text: &str) -> Self {
         match path.extension().and_then(|e| e.to_str()) {
             Some("ron") => Self::Ron,
             Some("nic") => Self::Legacy,
+            Some("xml") => Self::Mitsuba,
             _ => {
                 let body = text
                     .lines()
@@ -29,6 +32,8 @@ impl SceneFormat {
                     .unwrap_or("");
                 if body.starts_with("Scene") || body.starts_with('(') {
                     Self::Ron
+                } else if body.starts_with('<') {
+                    Self::Mitsuba
                 } else {
                     Self::Legacy
                 }
@@ -79,8 +84,29 @@ pub fn parse_legacy(path: &Path) -> Result<raystage_legacy::LegacyScene> {
 
 /// Loads `path` into `engine` (replacing its world and settings).
 pub fn load_scene(engine: &mut Engine, path: &Path) -> Result<Loaded> {
+    load_scene_with(engine, path, &[])
+}
+
+/// Parses `-D NAME=VALUE` arguments.
+pub fn parse_defines(args: &[String]) -> Result<Vec<(String, String)>> {
+    args.iter()
+        .map(|a| raystage_mitsuba::parse_define(a).map_err(|e| anyhow::anyhow!("{e}")))
+        .collect()
+}
+
+/// [`load_scene`] with `-D` parameters (Mitsuba XML scenes only).
+pub fn load_scene_with(
+    engine: &mut Engine,
+    path: &Path,
+    defines: &[(String, String)],
+) -> Result<Loaded> {
     let text = read_text(path)?;
     let format = SceneFormat::detect(path, &text);
+    anyhow::ensure!(
+        format == SceneFormat::Mitsuba || defines.is_empty(),
+        "-D parameters apply to Mitsuba XML scenes only; {} is not one",
+        path.display()
+    );
     let mut loaded = Loaded {
         format: Some(format),
         ..Loaded::default()
@@ -103,8 +129,68 @@ pub fn load_scene(engine: &mut Engine, path: &Path) -> Result<Loaded> {
             let imported = crate::legacy_import::import(&scene, dir);
             engine.set_scene(imported.world, imported.settings, Some(path));
         }
+        SceneFormat::Mitsuba => {
+            // Through the same RON text `convert` writes, so both render the same image.
+            let ron = mitsuba_ron(path, &text, defines, None)?;
+            let scene = read_converted(engine, path, &ron)?;
+            engine.set_scene(scene.world, scene.settings, Some(path));
+        }
     }
     Ok(loaded)
+}
+
+/// The RON of Mitsuba scene `path` (text `text`), file paths relative to `out_dir` (`None`:
+/// the scene's directory).
+fn mitsuba_ron(
+    path: &Path,
+    text: &str,
+    defines: &[(String, String)],
+    out_dir: Option<PathBuf>,
+) -> Result<String> {
+    let options = raystage_mitsuba::Options {
+        defines: defines.to_vec(),
+        out_dir,
+    };
+    raystage_mitsuba::convert_str(text, path, &options).map_err(|e| match e {
+        raystage_mitsuba::MitsubaError::Scene(d) => {
+            anyhow::Error::new(crate::diagnostics::Labelled(d.to_string()))
+        }
+        other => anyhow::anyhow!(other.to_string()),
+    })
+}
+
+/// Loads RON converted from Mitsuba scene `path`; its errors name the XML file.
+fn read_converted(
+    engine: &Engine,
+    path: &Path,
+    ron: &str,
+) -> Result<raystage_engine::scene_file::LoadedScene> {
+    let label = PathBuf::from(format!("{} (as RON)", path.display()));
+    read_ron(engine, &label, ron).with_context(|| {
+        format!(
+            "{}: its RON translation does not load (a value raystage rejects, or a component \
+             this build lacks)",
+            path.display()
+        )
+    })
+}
+
+/// Converts a Mitsuba XML scene to RON text for a file at `out` (file paths relative to it),
+/// checking that the result loads.
+pub fn convert_mitsuba(
+    input: &Path,
+    out: &Path,
+    defines: &[(String, String)],
+    engine: &Engine,
+) -> Result<String> {
+    let text = read_text(input)?;
+    let out_dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let ron = mitsuba_ron(input, &text, defines, Some(out_dir))?;
+    read_converted(engine, input, &ron)?;
+    Ok(ron)
 }
 
 fn read_ron(
