@@ -289,7 +289,7 @@ pub(crate) fn scene(
                 Some("properties and references go inside an object".into()),
             ));
         } else {
-            return Err(unknown_element(src, el));
+            return Err(unknown_element(src, el, true));
         }
     }
     let mut ids = HashMap::new();

@@ -167,7 +167,11 @@ impl Source<'_> {
         let span_end = floor_boundary(full, (at - start + len).min(full.len()).max(at - start));
         let span = full[(at - start).min(span_end)..span_end].chars().count().max(1);
         // Long lines: start the excerpt a little before the column.
-        let skip = col.saturating_sub(40);
+        let skip = if full.chars().count() <= MAX_EXCERPT_CHARS {
+            0
+        } else {
+            col.saturating_sub(40)
+        };
         let mut shown: String = full
             .chars()
             .skip(skip)

@@ -290,7 +290,7 @@ pub(crate) fn texture(cx: &Cx<'_, '_>, obj: &Object<'_>) -> Result<String, Mitsu
             if let Some(t) = r.transform("to_uv")? {
                 f.push(("to_uv", transform(&t)));
             }
-            format!("Bitmap{}", fields(&f))
+            format!("Bitmap({})", fields(&f))
         }
         "checkerboard" => {
             let c0 = cx.color(&mut r, "color0")?.unwrap_or(DVec3::splat(0.4));
@@ -299,7 +299,7 @@ pub(crate) fn texture(cx: &Cx<'_, '_>, obj: &Object<'_>) -> Result<String, Mitsu
             if let Some(t) = r.transform("to_uv")? {
                 f.push(("to_uv", transform(&t)));
             }
-            format!("Checkerboard{}", fields(&f))
+            format!("Checkerboard({})", fields(&f))
         }
         other => {
             return Err(obj.error(

@@ -132,7 +132,7 @@ impl<'e> Object<'e> {
                     el: c,
                 });
             } else {
-                return Err(unknown_element(src, c));
+                return Err(unknown_element(src, c, false));
             }
         }
         Ok(obj)
@@ -155,8 +155,9 @@ impl<'e> Object<'e> {
     }
 }
 
-/// An element that is neither a property, an object nor a reference.
-pub(crate) fn unknown_element(src: &Source<'_>, c: &Element) -> MitsubaError {
+/// An element that is neither a property, an object nor a reference (`top`: directly in the
+/// `<scene>`).
+pub(crate) fn unknown_element(src: &Source<'_>, c: &Element, top: bool) -> MitsubaError {
     let why = match c.tag.as_str() {
         "include" | "path" | "alias" | "medium" | "phase" | "volume" => "is not supported",
         "translate" | "rotate" | "scale" | "matrix" | "lookat" => "belongs inside a <transform>",
@@ -166,7 +167,12 @@ pub(crate) fn unknown_element(src: &Source<'_>, c: &Element) -> MitsubaError {
         src,
         ErrorKind::UnknownElement,
         format!("<{}> {why}", c.tag),
-        Some(format!("elements inside an object: {}", supported_children())),
+        Some(if top {
+            "elements of a <scene>: default, integrator, sensor, bsdf, texture, shape, emitter"
+                .to_string()
+        } else {
+            format!("elements inside an object: {}", supported_children())
+        }),
     )
 }
 

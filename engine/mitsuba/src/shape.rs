@@ -132,6 +132,10 @@ pub(crate) fn shape(cx: &Cx<'_, '_>, o: &Object<'_>) -> Result<Components, Mitsu
             let radiance = cx.color(&mut er, "radiance")?.unwrap_or(DVec3::ONE);
             er.finish()?;
             Kids::new(e).finish(cx)?;
+            // Mitsuba gives an emitting shape without a BSDF a black one (not diffuse 0.5).
+            if bsdfs.is_empty() {
+                out.push(("Diffuse", "(reflectance: Rgb((0, 0, 0)))".into()));
+            }
             out.push(("AreaEmitter", fields(&[("radiance", vec3(radiance))])));
         }
         [_, second, ..] => {
