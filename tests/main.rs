@@ -9,6 +9,7 @@ mod fidelity;
 mod golden;
 mod integrator_plugin;
 mod legacy;
+mod mitsuba;
 mod plan;
 mod refraction;
 mod robustness;

@@ -111,10 +111,9 @@ impl<'r, 'e> Cx<'r, 'e> {
                     && c.max_element() > m
                 {
                     let p = r.get(name).expect("just read");
-                    return Err(r.invalid(
-                        p,
-                        format!("`{name}` must be <= {m} per channel, got {c}"),
-                    ));
+                    return Err(
+                        r.invalid(p, format!("`{name}` must be <= {m} per channel, got {c}"))
+                    );
                 }
                 Ok(Some(format!("Rgb({})", vec3(c))))
             }
@@ -310,7 +309,12 @@ pub(crate) fn scene(
         match o.class {
             "integrator" => {
                 if integrator.is_some() {
-                    return Err(o.error(src, ErrorKind::Unsupported, "a second <integrator>", None));
+                    return Err(o.error(
+                        src,
+                        ErrorKind::Unsupported,
+                        "a second <integrator>",
+                        None,
+                    ));
                 }
                 integrator = Some(crate::sensor::integrator(&cx, o)?);
             }
@@ -362,10 +366,16 @@ pub(crate) fn scene(
     out.push_str("Scene(\n    version: 2,\n");
     out.push_str(&format!("    settings: {},\n", sensor.settings));
     out.push_str("    entities: [\n");
-    let mut all = vec![vec![("PathIntegrator", integrator)], vec![("Camera", sensor.camera)]];
+    let mut all = vec![
+        vec![("PathIntegrator", integrator)],
+        vec![("Camera", sensor.camera)],
+    ];
     all.extend(entities);
     for e in &all {
-        let parts: Vec<String> = e.iter().map(|(k, v)| format!("{}: {v}", string(k))).collect();
+        let parts: Vec<String> = e
+            .iter()
+            .map(|(k, v)| format!("{}: {v}", string(k)))
+            .collect();
         out.push_str(&format!("        {{ {} }},\n", parts.join(", ")));
     }
     out.push_str("    ],\n)\n");

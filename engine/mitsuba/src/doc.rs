@@ -105,7 +105,10 @@ pub(crate) struct Document {
 
 /// Parses `src`, checks the root and its version, and substitutes parameters: a `-D` value
 /// (`defines`) wins over the scene's `<default>`.
-pub(crate) fn parse(src: &Source<'_>, defines: &[(String, String)]) -> Result<Document, MitsubaError> {
+pub(crate) fn parse(
+    src: &Source<'_>,
+    defines: &[(String, String)],
+) -> Result<Document, MitsubaError> {
     let doc = roxmltree::Document::parse(src.text).map_err(|e| {
         let p = e.pos();
         src.error(
@@ -133,7 +136,10 @@ pub(crate) fn parse(src: &Source<'_>, defines: &[(String, String)]) -> Result<Do
     // Parameters: `<default>` children of the scene, then -D on top.
     let mut params: BTreeMap<String, String> = BTreeMap::new();
     let mut declared = BTreeSet::new();
-    for d in root.children().filter(|n| n.is_element() && n.tag_name().name() == "default") {
+    for d in root
+        .children()
+        .filter(|n| n.is_element() && n.tag_name().name() == "default")
+    {
         let name = d.attribute("name");
         let value = d.attribute("value");
         let (Some(name), Some(value)) = (name, value) else {

@@ -160,12 +160,17 @@ impl Source<'_> {
     ) -> MitsubaError {
         let at = floor_boundary(self.text, at.min(self.text.len()));
         let start = self.text[..at].rfind('\n').map_or(0, |i| i + 1);
-        let end = self.text[at..].find('\n').map_or(self.text.len(), |i| at + i);
+        let end = self.text[at..]
+            .find('\n')
+            .map_or(self.text.len(), |i| at + i);
         let line_no = self.text[..start].matches('\n').count() + 1;
         let full = self.text[start..end].trim_end_matches('\r');
         let col = self.text[start..at].chars().count();
         let span_end = floor_boundary(full, (at - start + len).min(full.len()).max(at - start));
-        let span = full[(at - start).min(span_end)..span_end].chars().count().max(1);
+        let span = full[(at - start).min(span_end)..span_end]
+            .chars()
+            .count()
+            .max(1);
         // Long lines: start the excerpt a little before the column.
         let skip = if full.chars().count() <= MAX_EXCERPT_CHARS {
             0
@@ -183,7 +188,9 @@ impl Source<'_> {
             shown.insert_str(0, "...");
             hl_start += 3;
         }
-        let hl_len = span.min(shown.chars().count().saturating_sub(hl_start)).max(1);
+        let hl_len = span
+            .min(shown.chars().count().saturating_sub(hl_start))
+            .max(1);
         MitsubaError::Scene(Box::new(Diagnostic {
             kind,
             location: Location {
@@ -242,6 +249,8 @@ mod tests {
             panic!("{e}")
         };
         assert!(d.line_text.chars().count() <= MAX_EXCERPT_CHARS + 3);
-        let _ = src.error(ErrorKind::Xml, usize::MAX, 10, "m", None).to_string();
+        let _ = src
+            .error(ErrorKind::Xml, usize::MAX, 10, "m", None)
+            .to_string();
     }
 }

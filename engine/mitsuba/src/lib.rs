@@ -82,3 +82,6 @@ pub fn convert_str(text: &str, path: &Path, options: &Options) -> Result<String,
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     convert::scene(&src, &doc, dir, options.out_dir.clone())
 }
+
+#[cfg(test)]
+mod tests;

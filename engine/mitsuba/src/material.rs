@@ -16,14 +16,78 @@ const TEXTURES: &str = "bitmap, checkerboard";
 
 /// Mitsuba's named conductors (`material`), `none` being a perfect mirror.
 const CONDUCTORS: &[&str] = &[
-    "a-C", "Ag", "Al", "AlAs", "AlAs_palik", "AlSb", "AlSb_palik", "Au", "Be", "Be_palik", "Cr",
-    "CsI", "CsI_palik", "Cu", "Cu_palik", "Cu2O", "Cu2O_palik", "CuO", "CuO_palik", "d-C",
-    "d-C_palik", "Hg", "Hg_palik", "HgTe", "HgTe_palik", "Ir", "Ir_palik", "K", "K_palik", "Li",
-    "Li_palik", "MgO", "MgO_palik", "Mo", "Mo_palik", "Na_palik", "Nb", "Nb_palik", "Ni_palik",
-    "Rh", "Rh_palik", "Se", "Se_palik", "Se-e", "Se-e_palik", "SiC", "SiC_palik", "SnTe",
-    "SnTe_palik", "Ta", "Ta_palik", "Te", "Te_palik", "Te-e", "Te-e_palik", "ThF4", "ThF4_palik",
-    "TiC", "TiC_palik", "TiN", "TiN_palik", "TiO2", "TiO2_palik", "TiO2-e", "TiO2-e_palik", "VC",
-    "VC_palik", "V_palik", "VN", "VN_palik", "W", "none",
+    "a-C",
+    "Ag",
+    "Al",
+    "AlAs",
+    "AlAs_palik",
+    "AlSb",
+    "AlSb_palik",
+    "Au",
+    "Be",
+    "Be_palik",
+    "Cr",
+    "CsI",
+    "CsI_palik",
+    "Cu",
+    "Cu_palik",
+    "Cu2O",
+    "Cu2O_palik",
+    "CuO",
+    "CuO_palik",
+    "d-C",
+    "d-C_palik",
+    "Hg",
+    "Hg_palik",
+    "HgTe",
+    "HgTe_palik",
+    "Ir",
+    "Ir_palik",
+    "K",
+    "K_palik",
+    "Li",
+    "Li_palik",
+    "MgO",
+    "MgO_palik",
+    "Mo",
+    "Mo_palik",
+    "Na_palik",
+    "Nb",
+    "Nb_palik",
+    "Ni_palik",
+    "Rh",
+    "Rh_palik",
+    "Se",
+    "Se_palik",
+    "Se-e",
+    "Se-e_palik",
+    "SiC",
+    "SiC_palik",
+    "SnTe",
+    "SnTe_palik",
+    "Ta",
+    "Ta_palik",
+    "Te",
+    "Te_palik",
+    "Te-e",
+    "Te-e_palik",
+    "ThF4",
+    "ThF4_palik",
+    "TiC",
+    "TiC_palik",
+    "TiN",
+    "TiN_palik",
+    "TiO2",
+    "TiO2_palik",
+    "TiO2-e",
+    "TiO2-e_palik",
+    "VC",
+    "VC_palik",
+    "V_palik",
+    "VN",
+    "VN_palik",
+    "W",
+    "none",
 ];
 
 /// Mitsuba's named indices of refraction (its documentation's table).
@@ -97,7 +161,10 @@ pub(crate) fn bsdf(cx: &Cx<'_, '_>, obj: &Object<'_>) -> Result<Components, Mits
                 return Err(inner.error(
                     cx.src,
                     ErrorKind::Unsupported,
-                    format!("{} is already two-sided: it cannot be wrapped in twosided", inner.describe()),
+                    format!(
+                        "{} is already two-sided: it cannot be wrapped in twosided",
+                        inner.describe()
+                    ),
                     None,
                 ));
             }
@@ -252,7 +319,8 @@ fn ior(
             Some((_, v)) => *v,
             None => {
                 let names: Vec<&str> = IORS.iter().map(|(n, _)| *n).collect();
-                return Err(r.invalid(p, format!("unknown index of refraction `{s}`"))
+                return Err(r
+                    .invalid(p, format!("unknown index of refraction `{s}`"))
                     .with_help(format!("a <float>, or one of: {}", names.join(", "))));
             }
         },

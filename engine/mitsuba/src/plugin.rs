@@ -225,18 +225,14 @@ fn property<'e>(src: &Source<'_>, el: &'e Element) -> Result<Property<'e>, Mitsu
         "vector" => {
             el.check_attrs(src, &["name", "value", "x", "y", "z"])?;
             {
-            xyz(src, el, None)?;
-            Value::Vector
-        }
+                xyz(src, el, None)?;
+                Value::Vector
+            }
         }
         "transform" => Value::Transform(crate::transform::parse(src, el)?),
         _ => unreachable!("called for PROPERTY_TAGS only"),
     };
-    Ok(Property {
-        name,
-        value,
-        el,
-    })
+    Ok(Property { name, value, el })
 }
 
 /// Reads an object's properties by name; [`Reader::finish`] rejects those nobody asked for.
@@ -306,10 +302,9 @@ impl<'r, 'e> Reader<'r, 'e> {
 
     /// An error about property `p`'s value.
     pub fn invalid(&self, p: &Property<'_>, message: impl Into<String>) -> MitsubaError {
-        let (at, len) = p
-            .el
-            .attr("value")
-            .map_or((p.el.at, p.el.tag_len()), |a| (a.at, a.len));
+        let (at, len) =
+            p.el.attr("value")
+                .map_or((p.el.at, p.el.tag_len()), |a| (a.at, a.len));
         self.src
             .error(ErrorKind::InvalidValue, at, len, message, None)
     }
@@ -430,21 +425,13 @@ impl<'r, 'e> Reader<'r, 'e> {
         let help = if self.asked.is_empty() {
             format!("{} takes no parameters", self.obj.describe())
         } else {
-            format!(
-                "{} takes: {}",
-                self.obj.describe(),
-                self.asked.join(", ")
-            )
+            format!("{} takes: {}", self.obj.describe(), self.asked.join(", "))
         };
         Err(attr_error(
             self.src,
             a,
             ErrorKind::UnknownProperty,
-            format!(
-                "unknown property `{}` of {}",
-                p.name,
-                self.obj.describe()
-            ),
+            format!("unknown property `{}` of {}", p.name, self.obj.describe()),
             Some(help),
         ))
     }

@@ -38,27 +38,26 @@ pub(crate) fn string(s: &str) -> String {
 
 /// `[Scale((..)), Rotate(axis: (..), angle: a), ...]`.
 pub(crate) fn transform(t: &Transform) -> String {
-    let steps: Vec<String> = t
-        .0
-        .iter()
-        .map(|s| match s {
-            TransformStep::Scale(v) => format!("Scale({})", vec3(*v)),
-            TransformStep::Rotate { axis, angle } => {
-                format!("Rotate(axis: {}, angle: {})", vec3(*axis), num(*angle))
-            }
-            TransformStep::Translate(v) => format!("Translate({})", vec3(*v)),
-            TransformStep::Matrix(m) => {
-                let n: Vec<String> = m.iter().map(|v| num(*v)).collect();
-                format!("Matrix([{}])", n.join(", "))
-            }
-            TransformStep::LookAt { origin, target, up } => format!(
-                "LookAt(origin: {}, target: {}, up: {})",
-                vec3(*origin),
-                vec3(*target),
-                vec3(*up)
-            ),
-        })
-        .collect();
+    let steps: Vec<String> =
+        t.0.iter()
+            .map(|s| match s {
+                TransformStep::Scale(v) => format!("Scale({})", vec3(*v)),
+                TransformStep::Rotate { axis, angle } => {
+                    format!("Rotate(axis: {}, angle: {})", vec3(*axis), num(*angle))
+                }
+                TransformStep::Translate(v) => format!("Translate({})", vec3(*v)),
+                TransformStep::Matrix(m) => {
+                    let n: Vec<String> = m.iter().map(|v| num(*v)).collect();
+                    format!("Matrix([{}])", n.join(", "))
+                }
+                TransformStep::LookAt { origin, target, up } => format!(
+                    "LookAt(origin: {}, target: {}, up: {})",
+                    vec3(*origin),
+                    vec3(*target),
+                    vec3(*up)
+                ),
+            })
+            .collect();
     format!("[{}]", steps.join(", "))
 }
 

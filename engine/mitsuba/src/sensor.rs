@@ -36,7 +36,10 @@ pub(crate) fn integrator(cx: &Cx<'_, '_>, o: &Object<'_>) -> Result<String, Mits
     let max_depth = r.int("max_depth")?.unwrap_or(-1);
     if max_depth < -1 || max_depth == 0 || max_depth > i64::from(i32::MAX) {
         let p = r.get("max_depth").expect("read");
-        return Err(r.invalid(p, format!("max_depth must be -1 (unbounded) or >= 1, got {max_depth}")));
+        return Err(r.invalid(
+            p,
+            format!("max_depth must be -1 (unbounded) or >= 1, got {max_depth}"),
+        ));
     }
     let rr_depth = r.int("rr_depth")?.unwrap_or(5);
     if !(1..=i64::from(u32::MAX)).contains(&rr_depth) {
@@ -46,7 +49,10 @@ pub(crate) fn integrator(cx: &Cx<'_, '_>, o: &Object<'_>) -> Result<String, Mits
     let hide = r.bool("hide_emitters")?.unwrap_or(false);
     r.finish()?;
     Kids::new(o).finish(cx)?;
-    let mut f = vec![("max_depth", max_depth.to_string()), ("rr_depth", rr_depth.to_string())];
+    let mut f = vec![
+        ("max_depth", max_depth.to_string()),
+        ("rr_depth", rr_depth.to_string()),
+    ];
     if hide {
         f.push(("hide_emitters", "true".into()));
     }
@@ -101,7 +107,10 @@ pub(crate) fn sensor(cx: &Cx<'_, '_>, o: &Object<'_>) -> Result<Sensor, MitsubaE
                     }
                 }
             };
-            ((FILM_DIAGONAL_MM / (2.0 * mm)).atan().to_degrees() * 2.0, "Diagonal")
+            (
+                (FILM_DIAGONAL_MM / (2.0 * mm)).atan().to_degrees() * 2.0,
+                "Diagonal",
+            )
         }
     };
     // Accepted and ignored: raystage's camera has no clipping planes (documented).
@@ -307,7 +316,10 @@ fn sampler(
     if kind.is_some() {
         if r.bool("jitter")? == Some(false) {
             let p = r.get("jitter").expect("read");
-            return Err(r.invalid(p, "jitter = false is not supported (raystage always jitters)"));
+            return Err(r.invalid(
+                p,
+                "jitter = false is not supported (raystage always jitters)",
+            ));
         }
         // Mitsuba rounds a stratified count up to a square.
         let k = (n as f64).sqrt().ceil() as i64;

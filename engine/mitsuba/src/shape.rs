@@ -123,9 +123,11 @@ pub(crate) fn shape(cx: &Cx<'_, '_>, o: &Object<'_>) -> Result<Components, Mitsu
                     cx.src,
                     ErrorKind::Unsupported,
                     format!("{} cannot be attached to a shape", e.describe()),
-                    Some("a shape takes an area emitter; point, constant and envmap emitters \
+                    Some(
+                        "a shape takes an area emitter; point, constant and envmap emitters \
                           go directly inside <scene>"
-                        .into()),
+                            .into(),
+                    ),
                 ));
             }
             let mut er = Reader::new(cx.src, e);
