@@ -5,6 +5,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use crate::error::{ErrorKind, MitsubaError, Source};
 
+/// Deepest nesting read (a real scene is a handful deep; this bounds the recursion).
+const MAX_DEPTH: usize = 64;
+
 /// An attribute, its value substituted.
 #[derive(Debug)]
 pub(crate) struct Attr {
@@ -166,7 +169,7 @@ pub(crate) fn parse(
         params.insert(k.clone(), v.clone());
     }
     let mut used = BTreeSet::new();
-    let root = build(src, root, &params, &mut used, true)?;
+    let root = build(src, root, &params, &mut used, 0)?;
     for (k, _) in defines {
         if !declared.contains(k) && !used.contains(k) {
             return Err(MitsubaError::Define {
@@ -221,9 +224,18 @@ fn build(
     node: roxmltree::Node<'_, '_>,
     params: &BTreeMap<String, String>,
     used: &mut BTreeSet<String>,
-    top: bool,
+    depth: usize,
 ) -> Result<Element, MitsubaError> {
     let tag = node.tag_name().name().to_string();
+    if depth > MAX_DEPTH {
+        return Err(src.error(
+            ErrorKind::Unsupported,
+            node.range().start,
+            tag.len() + 1,
+            format!("elements nested more than {MAX_DEPTH} deep"),
+            None,
+        ));
+    }
     let is_default = tag == "default";
     let mut attrs = Vec::new();
     for a in node.attributes() {
@@ -245,7 +257,7 @@ fn build(
         if c.is_element() {
             let child_tag = c.tag_name().name();
             if child_tag == "default" {
-                if !top {
+                if depth > 0 {
                     return Err(src.error(
                         ErrorKind::Unsupported,
                         c.range().start,
@@ -256,7 +268,7 @@ fn build(
                 }
                 continue;
             }
-            children.push(build(src, c, params, used, false)?);
+            children.push(build(src, c, params, used, depth + 1)?);
         } else if c.is_text() && c.text().is_some_and(|t| !t.trim().is_empty()) {
             let t = c.text().unwrap_or("").trim();
             let lead = c.text().unwrap_or("").len() - c.text().unwrap_or("").trim_start().len();

@@ -431,3 +431,33 @@ fn ids_are_escaped_and_paths_re_rooted() {
     let ron = convert_str(&text, &dir.join("scene.xml"), &options).unwrap();
     assert!(ron.contains(r#""Mesh": (path: "../Cargo.toml")"#), "{ron}");
 }
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = 10_000;
+    let text = format!(
+        "<scene version=\"3.0.0\">{}{}</scene>",
+        "<shape type=\"cube\">".repeat(n),
+        "</shape>".repeat(n)
+    );
+    let d = diag_of(&text);
+    assert!(d.message.contains("nested more than"), "{d}");
+}
+
+#[test]
+fn no_prefix_or_deletion_of_a_scene_panics() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/mitsuba/cornell-box.xml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut cut = 0;
+    for (i, _) in text.char_indices() {
+        // Every prefix, and the text without character i: an error or a scene, never a panic.
+        let _ = conv_with(&text[..i], &[]);
+        let mut t = text.clone();
+        t.remove(i);
+        if conv_with(&t, &[]).is_err() {
+            cut += 1;
+        }
+    }
+    assert!(cut > 100, "most deletions break the scene: {cut}");
+}
