@@ -71,7 +71,8 @@ pub const NO_EMITTER: u32 = u32::MAX;
 
 /// What the `path` stage reads per hit.
 pub struct PbrScene {
-    /// BSDFs; slot 0 is the default (diffuse 0.5, Mitsuba's default) for objects without one.
+    /// BSDFs; slot 0 is the default (diffuse 0.5, Mitsuba's default) for objects without one
+    /// (emitting objects without one get black, as in Mitsuba).
     pub bsdfs: Vec<Arc<dyn Bsdf>>,
     /// BSDF slot of every object id.
     pub bsdf_of: Vec<u32>,
@@ -178,7 +179,10 @@ fn details(p: &raystage_engine::PlanInput<'_>) -> Vec<String> {
         .unwrap_or_default();
     let total: usize = emitters.iter().map(|e| e.1).sum();
     vec![
-        format!("BSDFs: {} (objects without one: diffuse 0.5)", list(bsdfs)),
+        format!(
+            "BSDFs: {} (objects without one: diffuse 0.5; emitters without one: black)",
+            list(bsdfs)
+        ),
         format!(
             "emitters: {}{}",
             list(emitters),
@@ -236,6 +240,7 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
 
     let n = tables.object_count();
     let default: Arc<dyn Bsdf> = Arc::new(DiffuseBsdf::new(ColorSource::Constant(Rgb::splat(0.5))));
+    let black: Arc<dyn Bsdf> = Arc::new(DiffuseBsdf::new(ColorSource::Constant(Rgb::ZERO)));
     let mut scene = PbrScene {
         bsdfs: vec![default],
         bsdf_of: vec![0; n],
@@ -274,6 +279,11 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
             }
         }
         let two_sided = world.get::<&TwoSided>(e).is_ok();
+        let emits = emitter_kinds.iter().any(|k| (k.present)(world, e));
+        if found.is_none() && emits {
+            // Mitsuba's default for an emitting shape without a BSDF: black (it only emits).
+            found = Some(("", Arc::clone(&black)));
+        }
         if let Some((_, b)) = found {
             let b = if two_sided {
                 Arc::new(TwoSidedBsdf::new(b)) as Arc<dyn Bsdf>

@@ -20,9 +20,9 @@ pub use checkerboard::Checkerboard;
 ///
 /// ```ron
 /// reflectance: Rgb((0.8, 0.2, 0.2))
-/// reflectance: Bitmap(path: "textures/wood.png")
-/// reflectance: Checkerboard(color0: (0.4, 0.4, 0.4), color1: (0.2, 0.2, 0.2),
-///                           to_uv: [Scale((8, 8, 1))])
+/// reflectance: Bitmap((path: "textures/wood.png"))
+/// reflectance: Checkerboard((color0: (0.4, 0.4, 0.4), color1: (0.2, 0.2, 0.2),
+///                            to_uv: [Scale((8, 8, 1))]))
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Spectrum {

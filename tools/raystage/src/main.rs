@@ -297,6 +297,10 @@ struct RenderOptions {
     /// Seed of every random stream (overrides the scene's).
     #[arg(long)]
     seed: Option<u64>,
+    /// Samples per pixel at random positions in the pixel (sets `samples` and
+    /// `sample_method: Random`, overriding the scene's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    spp: Option<u32>,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -358,6 +362,10 @@ fn render(scene: &Path, output: Option<PathBuf>, o: &RenderOptions) -> Result<()
     let out = set_output(&mut e, scene, output)?;
     if let Some(s) = seed {
         e.settings_mut().seed = s;
+    }
+    if let Some(n) = o.spp {
+        e.settings_mut().samples = Some(n);
+        e.settings_mut().sample_method = raystage_core::SampleMethod::Random;
     }
     if let Some(k) = o.sampler {
         e.settings_mut().sampler = k;

@@ -20,8 +20,9 @@ use super::{ColorTexture, TextureCache};
 /// An image texture.
 ///
 /// ```ron
-/// Bitmap(path: "textures/spot.png")
-/// Bitmap(path: "data/roughness.png", raw: true, filter: Nearest, to_uv: [Scale((2, 2, 1))])
+/// reflectance: Bitmap((path: "textures/spot.png"))
+/// reflectance: Bitmap((path: "data/roughness.png", raw: true, filter: Nearest,
+///                     to_uv: [Scale((2, 2, 1))]))
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

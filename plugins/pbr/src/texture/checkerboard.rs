@@ -15,7 +15,8 @@ use super::ColorTexture;
 /// (Mitsuba's `checkerboard`, a 2 x 2 board per unit of uv).
 ///
 /// ```ron
-/// Checkerboard(color0: (0.4, 0.4, 0.4), color1: (0.2, 0.2, 0.2), to_uv: [Scale((4, 4, 1))])
+/// reflectance: Checkerboard((color0: (0.4, 0.4, 0.4), color1: (0.2, 0.2, 0.2),
+///                            to_uv: [Scale((4, 4, 1))]))
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
