@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="utf-8"?>
 <!-- Veach's multiple importance sampling scene: four rough metal plates (GGX, alpha 0.01 to
-     0.3) reflect four spherical lights of decreasing size and increasing radiance; a cube
-     emitter (a triangle mesh) behind, a dim diffuse wall, two-sided. -->
+     0.3) reflect four spherical lights of decreasing size and increasing radiance, and a cube
+     emitter (a triangle mesh) behind them. No diffuse receiver: its caustics through the
+     plates would be fireflies that dominate any comparison. -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
     <default name="res" value="192"/>
@@ -62,11 +63,5 @@
             <scale x="0.4" y="0.2" z="0.05"/><translate x="0" y="3.4" z="-2.4"/>
         </transform>
         <emitter type="area"><rgb name="radiance" value="3, 3, 3"/></emitter>
-    </shape>
-    <shape type="rectangle" id="wall">
-        <transform name="to_world">
-            <scale x="6" y="4" z="1"/><translate y="1" z="-3"/>
-        </transform>
-        <bsdf type="twosided"><bsdf type="diffuse"><rgb name="reflectance" value="0.3, 0.3, 0.3"/></bsdf></bsdf>
     </shape>
 </scene>

@@ -19,13 +19,15 @@
 //! height.) A white diffuse sphere under a sky falling linearly in `theta` renders the same
 //! in both (see `tests/envmap.rs`).
 //!
-//! **Sampling**: a piecewise-constant density over `(u, v)` cells, `w` columns (each one
-//! texel wide, centred on it) by `h - 1` rows (each between two texel rows), so that a cell
-//! sees exactly the texels its bilinear values mix. A cell's weight is the exact mean of the
-//! bilinear luminance over it times `cos(theta_0) - cos(theta_1)`, its share of the sphere:
-//! a cell has density wherever the map is non-zero in it (no bias), and the density follows
-//! `L sin(theta)`. Rows are picked by their marginal sums, columns by the row's conditional
-//! sums; the density in solid angle is `pdf_uv / (2 pi^2 sin(theta))`.
+//! **Sampling** follows the bilinear luminance itself, as Mitsuba's does: the map is cut into
+//! the bilinear patches between texel centres, `w` columns (wrapping) by `h - 1` rows. A
+//! patch's weight is its mean luminance (the mean of its four corners) times
+//! `cos(theta_0) - cos(theta_1)`, its share of the sphere; rows are picked by their marginal
+//! sums, columns by the row's conditional sums, and the point inside the patch with a density
+//! proportional to the bilinear luminance (v from its linear marginal, then u). So the
+//! density has no step at texel edges (a small bright sun is sampled as bright as it looks),
+//! it is non-zero wherever the map is, and in solid angle it is
+//! `pdf_uv / (2 pi^2 sin(theta))`.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -127,10 +129,36 @@ pub struct EnvMapEmitter {
     to_local: DMat3,
     /// Sampling rows (`max(h - 1, 1)`).
     rows: usize,
+    /// Texel luminances, row-major.
+    lum: Vec<f64>,
     /// Per row, the running sums of its cells' weights (`w + 1` entries from 0).
     conditional: Vec<f64>,
     /// The running sums of the rows' totals (`rows + 1` entries from 0).
     marginal: Vec<f64>,
+}
+
+/// The luminances at the corners of cell `(i, j)`: texel columns `i` and `i + 1` (wrapping),
+/// rows `j` and `j + 1` (clamped): `[(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)]`.
+fn corners(lum: &[f64], w: usize, h: usize, i: usize, j: usize) -> [f64; 4] {
+    let (i1, j0, j1) = ((i + 1) % w, j.min(h - 1), (j + 1).min(h - 1));
+    [
+        lum[j0 * w + i],
+        lum[j0 * w + i1],
+        lum[j1 * w + i],
+        lum[j1 * w + i1],
+    ]
+}
+
+/// The point of [0, 1] with density proportional to `(1 - t) a + t b` (a, b >= 0, not both
+/// 0) at uniform number `s`: the inverse of its distribution function, in a form without
+/// cancellation.
+fn sample_linear(a: f64, b: f64, s: f64) -> f64 {
+    let d = a + (s * (b * b - a * a) + a * a).max(0.0).sqrt();
+    if d > 0.0 {
+        (s * (a + b) / d).clamp(0.0, 1.0)
+    } else {
+        s
+    }
 }
 
 /// The index `i` with `cdf[i] <= x < cdf[i + 1]` among cells of non-zero weight.
@@ -157,7 +185,6 @@ impl EnvMapEmitter {
         let mut marginal = Vec::with_capacity(rows + 1);
         marginal.push(0.0);
         for j in 0..rows {
-            let (r0, r1) = (j.min(h - 1), (j + 1).min(h - 1));
             let (t0, t1) = (
                 PI * j as f64 / rows as f64,
                 PI * (j + 1) as f64 / rows as f64,
@@ -166,12 +193,10 @@ impl EnvMapEmitter {
             let mut sum = 0.0;
             conditional.push(0.0);
             for i in 0..w {
-                let (a, c) = ((i + w - 1) % w, (i + 1) % w);
-                // The bilinear surface's mean over the cell: in x over [i - 1/2, i + 1/2]
-                // (texels i - 1, i, i + 1 weighted 1 : 6 : 1), in y over [r0, r1].
-                let row_mean =
-                    |r: usize| (lum[r * w + a] + 6.0 * lum[r * w + i] + lum[r * w + c]) / 8.0;
-                sum += 0.5 * (row_mean(r0) + row_mean(r1)) * band;
+                // The bilinear patch between texel centres i, i + 1 and rows j, j + 1: its
+                // mean is the mean of its four corners.
+                let c = corners(&lum, w, h, i, j);
+                sum += 0.25 * (c[0] + c[1] + c[2] + c[3]) * band;
                 conditional.push(sum);
             }
             marginal.push(marginal[j] + sum);
@@ -182,6 +207,7 @@ impl EnvMapEmitter {
             to_world,
             to_local: to_world.transpose(),
             rows,
+            lum,
             conditional,
             marginal,
         }
@@ -228,17 +254,41 @@ impl EnvMapEmitter {
         (top * (1.0 - fy) + bottom * fy) * self.scale
     }
 
-    /// Density over the unit square of the cell holding `uv`.
+    /// The cell holding `uv` and the position in it: column `i` (between texel centres `i`
+    /// and `i + 1`), row `j` (between texel rows `j` and `j + 1`).
+    fn cell_of(&self, uv: DVec2) -> (usize, usize, f64, f64) {
+        let w = self.image.width as usize;
+        let x = uv.x * w as f64 - 0.5;
+        let x0 = x.floor();
+        let i = (x0 as i64).rem_euclid(w as i64) as usize;
+        let y = uv.y * self.rows as f64;
+        let j = (y.floor().max(0.0) as usize).min(self.rows - 1);
+        (
+            i,
+            j,
+            (x - x0).clamp(0.0, 1.0),
+            (y - j as f64).clamp(0.0, 1.0),
+        )
+    }
+
+    /// Density over the unit square of `uv`: the cell's share of the total, times the
+    /// bilinear luminance at `uv` over the cell's mean.
     fn pdf_uv(&self, uv: DVec2) -> f64 {
         let total = self.total();
         if !(total > 0.0) {
             return 0.0;
         }
-        let w = self.image.width as usize;
-        let i = ((uv.x * w as f64) as usize).min(w - 1);
-        let j = ((uv.y * self.rows as f64) as usize).min(self.rows - 1);
+        let (w, h) = (self.image.width as usize, self.image.height as usize);
+        let (i, j, fx, fy) = self.cell_of(uv);
         let cdf = self.row_cdf(j);
-        (cdf[i + 1] - cdf[i]) / total * (w * self.rows) as f64
+        let c = corners(&self.lum, w, h, i, j);
+        let mean = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+        if !(mean > 0.0) {
+            return 0.0;
+        }
+        let bilinear =
+            (c[0] * (1.0 - fx) + c[1] * fx) * (1.0 - fy) + (c[2] * (1.0 - fx) + c[3] * fx) * fy;
+        (cdf[i + 1] - cdf[i]) / total * (w * self.rows) as f64 * bilinear / mean
     }
 
     /// The world direction of map coordinates `uv`.
@@ -273,12 +323,23 @@ impl Emitter for EnvMapEmitter {
         if !(row_total > 0.0 && cell > 0.0) {
             return None;
         }
-        let fy = ((ty - self.marginal[j]) / row_total).clamp(0.0, 1.0);
-        let fx = ((tx - cdf[i]) / cell).clamp(0.0, 1.0);
-        let uv = DVec2::new(
-            (i as f64 + fx) / w as f64,
-            (j as f64 + fy) / self.rows as f64,
+        // The leftovers of the two numbers place the point in the cell with a density
+        // proportional to the bilinear luminance: v first (its marginal is linear), then u
+        // (linear at that v).
+        let sy = ((ty - self.marginal[j]) / row_total).clamp(0.0, 1.0);
+        let sx = ((tx - cdf[i]) / cell).clamp(0.0, 1.0);
+        let c = corners(&self.lum, w, self.image.height as usize, i, j);
+        let fy = sample_linear(c[0] + c[1], c[2] + c[3], sy);
+        let fx = sample_linear(
+            c[0] * (1.0 - fy) + c[2] * fy,
+            c[1] * (1.0 - fy) + c[3] * fy,
+            sx,
         );
+        let mut u = (i as f64 + 0.5 + fx) / w as f64;
+        if u >= 1.0 {
+            u -= 1.0;
+        }
+        let uv = DVec2::new(u, (j as f64 + fy) / self.rows as f64);
         let wi = self.direction(uv);
         // Density and radiance from the direction itself, as `pdf` and `eval` compute them,
         // so that the three agree to the last bit.
