@@ -78,6 +78,9 @@ pub(crate) fn shape(cx: &Cx<'_, '_>, o: &Object<'_>) -> Result<Components, Mitsu
             let mut f = vec![("path", string(&path))];
             if face_normals {
                 f.push(("smooth", "false".into()));
+            } else {
+                // Mitsuba computes missing vertex normals weighted by angle (probed).
+                f.push(("vertex_normals", "Angle".into()));
             }
             out.push(placed("Mesh", f));
         }

@@ -104,16 +104,31 @@ pub(crate) fn check_ior(field: &'static str, ior: f64) -> Result<(), Invalid> {
     }
 }
 
+/// The checks of an interface's parameters (`Dielectric`, `ThinDielectric`).
+pub(crate) fn validate_interface(
+    int_ior: f64,
+    ext_ior: f64,
+    specular_reflectance: &Spectrum,
+    specular_transmittance: &Spectrum,
+) -> Result<(), Invalid> {
+    check_ior("int_ior", int_ior)?;
+    check_ior("ext_ior", ext_ior)?;
+    specular_reflectance
+        .validate(None)
+        .in_field("specular_reflectance")?;
+    specular_transmittance
+        .validate(None)
+        .in_field("specular_transmittance")
+}
+
 impl Validate for Dielectric {
     fn validate(&self) -> Result<(), Invalid> {
-        check_ior("int_ior", self.int_ior)?;
-        check_ior("ext_ior", self.ext_ior)?;
-        self.specular_reflectance
-            .validate(None)
-            .in_field("specular_reflectance")?;
-        self.specular_transmittance
-            .validate(None)
-            .in_field("specular_transmittance")
+        validate_interface(
+            self.int_ior,
+            self.ext_ior,
+            &self.specular_reflectance,
+            &self.specular_transmittance,
+        )
     }
 }
 

@@ -3,12 +3,12 @@
 
 use std::sync::Arc;
 
-use raystage_core::validate::{InField, Invalid};
+use raystage_core::validate::Invalid;
 use raystage_core::{DVec2, DVec3, Rgb, Validate};
 use serde::{Deserialize, Serialize};
 
 use super::conductor::one;
-use super::dielectric::{air, bk7, check_ior};
+use super::dielectric::{air, bk7};
 use super::{
     Bsdf, BsdfComponent, BsdfFlags, BsdfSample, BuildContext, ShadingPoint, fresnel, reflect,
 };
@@ -54,14 +54,12 @@ impl Default for ThinDielectric {
 
 impl Validate for ThinDielectric {
     fn validate(&self) -> Result<(), Invalid> {
-        check_ior("int_ior", self.int_ior)?;
-        check_ior("ext_ior", self.ext_ior)?;
-        self.specular_reflectance
-            .validate(None)
-            .in_field("specular_reflectance")?;
-        self.specular_transmittance
-            .validate(None)
-            .in_field("specular_transmittance")
+        super::dielectric::validate_interface(
+            self.int_ior,
+            self.ext_ior,
+            &self.specular_reflectance,
+            &self.specular_transmittance,
+        )
     }
 }
 
