@@ -3,10 +3,11 @@
 
 use raystage::converge::{self, Point};
 use raystage_core::{
-    Camera, CameraBasis, DVec3, Light, Randomisation, RenderSettings, SampleMethod, SamplerKind,
+    Camera, CameraBasis, DVec3, Randomisation, RenderSettings, SampleMethod, SamplerKind,
 };
 use raystage_engine::error_estimate::{PixelStats, ProgressiveOptions, StopReason};
 use raystage_engine::{Engine, Film};
+use raystage_legacy_shading::Light;
 use raystage_shapes::{Plane, Polygon};
 use raystage_textures::Solid;
 

@@ -204,7 +204,8 @@ fn counters_of(name: &str, modes: Modes) -> (Counters, Film) {
 /// that is the viewer's side). Panics if a ray grazes a sphere or a hit sees the light edge-on
 /// closely enough for rounding to change either count.
 fn spheres_only_hits_and_lit_sides() -> (u64, u64) {
-    use raystage_core::{Camera, DVec3, Light};
+    use raystage_core::{Camera, DVec3};
+    use raystage_legacy_shading::Light;
     let e = engine_with(&scene("spheres-only.ron"));
     let s = e.settings();
     assert_eq!((s.supersample, s.recursion, s.soft_shadows), (1, 0, false));

@@ -3,10 +3,9 @@
 //! exact; every example scene in `scenes/` also renders (small) without NaN.
 
 use hecs::World;
-use raystage_core::{
-    Camera, DVec2, DVec3, Light, Occlusion, RenderSettings, SampleMethod, Surface,
-};
+use raystage_core::{Camera, DVec2, DVec3, Occlusion, RenderSettings, SampleMethod};
 use raystage_engine::{Counters, Film};
+use raystage_legacy_shading::{Light, Surface};
 use raystage_shapes::{Plane, Polygon, Sphere, Triangle};
 use raystage_textures::{Checker, Image, Solid};
 

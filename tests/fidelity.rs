@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use raystage_core::float::offset_ray_origin;
-use raystage_core::{Camera, DVec3, Light, Ray, SampleMethod, Surface};
+use raystage_core::{Camera, DVec3, Ray, SampleMethod};
 use raystage_engine::{Engine, Film, SceneGeometry};
+use raystage_legacy_shading::{Light, Surface};
 use raystage_shapes::{Plane, Sphere};
 use raystage_textures::{Checker, Solid};
 

@@ -212,3 +212,56 @@ fn a_camera_inside_glass_sees_finite_light() {
         "{mean}"
     );
 }
+
+/// The CLI's progressive rendering and `converge` work on a path-traced scene, as on legacy
+/// ones: the stopping rule reads the same error estimate, whatever integrator made it.
+#[test]
+fn progressive_rendering_and_converge_take_the_path_integrator() {
+    let dir = crate::common::scratch("pbr-progressive");
+    let scene = crate::common::scene("test/path-box.ron");
+    let img = dir.join("p.pfm");
+    let out = crate::common::raystage(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        img.to_str().unwrap(),
+        "--sampler",
+        "sobol",
+        "--target-error",
+        "0.03",
+        "--pass-samples",
+        "4",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("TargetError"), "{stdout}");
+    let (csv, cache) = (dir.join("c.csv"), dir.join("cache"));
+    let out = crate::common::raystage(&[
+        "converge",
+        scene.to_str().unwrap(),
+        "--size",
+        "16x16",
+        "--spp",
+        "2,8",
+        "--sampler",
+        "independent,sobol",
+        "--reference-spp",
+        "64",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--cache-dir",
+        cache.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 2 * 2, "{text}");
+}

@@ -9,8 +9,9 @@
 //! mistake of 1e-6 radians already fails it).
 
 use hecs::World;
-use raystage_core::{Camera, DVec3, RenderSettings, Surface};
+use raystage_core::{Camera, DVec3, RenderSettings};
 use raystage_engine::{Film, SceneGeometry};
+use raystage_legacy_shading::Surface;
 use raystage_shapes::{Plane, Sphere};
 
 const TOL: f64 = 1e-9;

@@ -44,9 +44,9 @@ fn a_version_1_file_loads_as_its_version_2_twin_with_a_note() {
         assert!(note.contains(phrase), "`{phrase}` missing: {note}");
     }
     // The renamed values arrived: a cube light and a glass surface.
-    let mut q = v1.world.query::<&raystage_core::Light>();
+    let mut q = v1.world.query::<&raystage_legacy_shading::Light>();
     assert!(q.iter().any(|(_, l)| l.half_size == 1.0));
-    let mut q = v1.world.query::<&raystage_core::Surface>();
+    let mut q = v1.world.query::<&raystage_legacy_shading::Surface>();
     assert!(q.iter().any(|(_, s)| s.transmission == 0.9 && s.ior == 1.5));
 }
 

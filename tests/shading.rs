@@ -1,6 +1,7 @@
 //! Pixel values where the legacy model's maths says what they must be.
 
-use raystage_core::{Camera, DVec3, Light, RenderSettings, Surface};
+use raystage_core::{Camera, DVec3, RenderSettings};
+use raystage_legacy_shading::{Light, Surface};
 use raystage_shapes::{Plane, Sphere};
 use raystage_textures::Solid;
 

@@ -12,3 +12,9 @@ for scene in scenes/*.ron scenes/legacy/scene3.nic scenes/legacy/pyramid.nic sce
     echo "rendering $scene"
     ./target/release/raystage render "$scene" -o "docs/gallery/$name.png" -q
 done
+# The path-traced Mitsuba scenes, at 256 samples per pixel.
+for scene in scenes/pbr/*.xml; do
+    name="pbr-$(basename "${scene%.*}")"
+    echo "rendering $scene"
+    ./target/release/raystage render "$scene" -D spp=256 -o "docs/gallery/$name.png" -q
+done

@@ -5,10 +5,11 @@ use std::path::Path;
 use hecs::World;
 use raystage_core::float::offset_ray_origin;
 use raystage_core::shape::next_up;
-use raystage_core::{Camera, DVec3, Light, RenderSettings, Validate};
+use raystage_core::{Camera, DVec3, RenderSettings, Validate};
 use raystage_engine::output::quantize_dither;
 use raystage_engine::{EngineError, SceneError};
 use raystage_legacy::{LegacyError, SourceInfo};
+use raystage_legacy_shading::Light;
 use raystage_shapes::{Plane, Sphere};
 use raystage_textures::Solid;
 

@@ -120,7 +120,7 @@ fn scene_huge_ground_sphere_has_a_contact_shadow() {
         .1;
     let light = e
         .world()
-        .query::<&raystage_core::Light>()
+        .query::<&raystage_legacy_shading::Light>()
         .iter()
         .next()
         .unwrap()
@@ -241,7 +241,7 @@ fn scene_hundred_thousand_copies_of_one_triangle() {
         DVec3::new(0.0, 1e-9, -1.0),
         2.0,
     ),));
-    w.spawn((raystage_core::Light {
+    w.spawn((raystage_legacy_shading::Light {
         position: DVec3::new(0.0, 0.0, 10.0),
         half_size: 0.0,
         color: DVec3::ONE,
@@ -279,7 +279,7 @@ fn scene_million_copies_of_one_triangle_in_a_mesh() {
         DVec3::new(0.0, 1e-9, -1.0),
         2.0,
     ),));
-    w.spawn((raystage_core::Light {
+    w.spawn((raystage_legacy_shading::Light {
         position: DVec3::new(0.0, 0.0, 10.0),
         half_size: 0.0,
         color: DVec3::ONE,

@@ -1,8 +1,9 @@
 //! A.6: reflection, refraction, recursion (cases 36-40, 42).
 
 use hecs::World;
-use raystage_core::{Camera, DVec3, Light, Surface};
+use raystage_core::{Camera, DVec3};
 use raystage_legacy_shading::shade::refract;
+use raystage_legacy_shading::{Light, Surface};
 use raystage_shapes::{Plane, Sphere};
 use raystage_textures::Solid;
 

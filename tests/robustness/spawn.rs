@@ -2,8 +2,9 @@
 
 use hecs::World;
 use raystage_core::DVec3;
+use raystage_core::Ray;
 use raystage_core::float::gamma;
-use raystage_core::{Light, Ray};
+use raystage_legacy_shading::Light;
 use raystage_legacy_shading::shade::refract;
 use raystage_shapes::{Plane, Sphere, Triangle};
 

@@ -4,8 +4,8 @@
 //! - what a shape reports: [`ShapeHit`] (cheap, per candidate) and [`SurfaceHit`] (full, once per
 //!   closest hit);
 //! - the plugin-facing traits [`ShapeSet`] and [`Texture`];
-//! - the engine's own components: [`Camera`], [`Light`], [`Surface`], [`Name`] and the
-//!   per-scene [`RenderSettings`];
+//! - the engine's own components: [`Camera`], [`Name`] and the per-scene [`RenderSettings`]
+//!   (the legacy model's `Light` and `Surface` belong to its plugin, `raystage-legacy-shading`);
 //! - deterministic random numbers keyed by (seed, pixel, sample, dimension): [`SampleStream`];
 //! - the machinery of fast loops: one run-time instruction-set choice ([`simd`]) and one
 //!   huge-page array ([`PageBuf`]).
@@ -15,7 +15,6 @@ pub mod bundle;
 pub mod camera;
 pub mod float;
 pub mod hit;
-pub mod light;
 pub mod name;
 pub mod pages;
 pub mod ray;
@@ -24,7 +23,6 @@ pub mod sampling;
 pub mod settings;
 pub mod shape;
 pub mod simd;
-pub mod surface;
 pub mod texture;
 pub mod transform;
 pub mod validate;
@@ -34,7 +32,6 @@ pub use bundle::{DirBox, LANES, LaneMask, Lanes3, RayBundle, RayPacket};
 pub use camera::{Camera, CameraBasis, FovAxis, LookAt};
 pub use glam::{DVec2, DVec3};
 pub use hit::{ShapeHit, SurfaceHit, SurfaceLanes, UvKind};
-pub use light::Light;
 pub use name::Name;
 pub use pages::{PageBuf, ZeroBits};
 pub use ray::Ray;
@@ -42,7 +39,6 @@ pub use sampler::{Randomisation, SampleSet, Sampler, SamplerKind};
 pub use sampling::SampleStream;
 pub use settings::{FilmTransfer, Occlusion, RenderSettings, SampleMethod};
 pub use shape::{BundleHits, LaneHits, SceneHit, Shape, ShapeSet, ShapeTable, TraversalCost};
-pub use surface::Surface;
 pub use texture::Texture;
 pub use transform::{Transform, TransformStep};
 pub use validate::{InField, Invalid, Validate};

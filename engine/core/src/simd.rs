@@ -62,7 +62,9 @@ impl Isa {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
-            if !has!("avx2") {
+            // Every AVX2 CPU has FMA too; the copies use it for `mul_add` (exactly rounded
+            // either way, so the results do not change, only the call to a library fma).
+            if !(has!("avx2") && has!("fma")) {
                 return Isa::Base;
             }
             if has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx512bw") {
@@ -118,9 +120,9 @@ macro_rules! simd_dispatch {
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
-                #[target_feature(enable = "avx2,avx512f,avx512dq,avx512vl")]
+                #[target_feature(enable = "avx2,fma,avx512f,avx512dq,avx512vl")]
                 fn avx512($($arg: $ty),*) $(-> $ret)? { $lanes($($arg),*) }
-                #[target_feature(enable = "avx2")]
+                #[target_feature(enable = "avx2,fma")]
                 fn avx2($($arg: $ty),*) $(-> $ret)? { $lanes($($arg),*) }
                 match $crate::simd::Isa::current() {
                     // SAFETY: the CPU has these features (detected at run time).
@@ -152,7 +154,7 @@ macro_rules! glue_dispatch {
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
-                #[target_feature(enable = "avx2")]
+                #[target_feature(enable = "avx2,fma")]
                 fn avx2($($arg: $ty),*) $(-> $ret)? { $body($($arg),*) }
                 if $crate::simd::Isa::current() != $crate::simd::Isa::Base {
                     // SAFETY: the CPU has AVX2 (detected at run time).

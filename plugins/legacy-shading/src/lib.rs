@@ -10,11 +10,15 @@
 //!
 //! Its stages run only when the scene's integrator is `legacy` (the default).
 
+pub mod light;
 pub mod lights;
 pub mod materials;
 pub mod shade;
+pub mod surface;
 
-use raystage_core::{Light, Surface};
+pub use light::Light;
+pub use surface::Surface;
+
 use raystage_engine::integrator::RegisterIntegrator;
 use raystage_engine::{EngineBuilder, Plugin, RegisterComponents, Render};
 

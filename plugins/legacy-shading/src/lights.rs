@@ -1,6 +1,6 @@
 //! `extract-lights`: lights in file order.
 
-use raystage_core::Light;
+use crate::Light;
 
 use raystage_engine::{
     Phase, Resource, SceneTables, Stage, StageContext, StageError, StageExt, With, integrator_is,

@@ -1,7 +1,8 @@
 //! `materials`: what the legacy model reads per object (surface, colour or texture),
 //! from `Surface` components and the texture plugins' bindings.
 
-use raystage_core::{Rgb, Surface};
+use crate::Surface;
+use raystage_core::Rgb;
 use raystage_engine::tables::TextureBinding;
 use raystage_engine::{
     Phase, Resource, SceneTables, Stage, StageContext, StageError, StageExt, integrator_is,

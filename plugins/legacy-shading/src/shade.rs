@@ -9,11 +9,10 @@
 //! col *= 0.5 + AO / 2                                  (occlusion on, lit surfaces)
 //! ```
 
+use crate::{Light, Surface};
 use raystage_core::float::offset_ray_origin;
 use raystage_core::sampler::PixelSampler;
-use raystage_core::{
-    DVec3, Light, Ray, Rgb, SampleMethod, SampleStream, Sampler, Surface, SurfaceHit,
-};
+use raystage_core::{DVec3, Ray, Rgb, SampleMethod, SampleStream, Sampler, SurfaceHit};
 
 mod area_light;
 mod features;

@@ -154,6 +154,24 @@ impl TriangleShape {
         reason = "`!(x > y)` is the NaN-safe form: NaN rejects (robustness.md case 14)"
     )]
     pub fn intersect_bary(&self, ray: &Ray, t_max: f64) -> Option<(f64, f64, f64, f64)> {
+        watertight(self, ray, t_max)
+    }
+}
+
+raystage_core::simd_dispatch!(
+    /// [`TriangleShape::intersect_bary`], compiled with FMA where the CPU has it: Kahan's
+    /// difference of products is four `mul_add`s, a library call each without it (the same
+    /// exactly rounded results either way).
+    fn watertight(tri: &TriangleShape, ray: &Ray, t_max: f64) -> Option<(f64, f64, f64, f64)> => TriangleShape::watertight_body
+);
+
+impl TriangleShape {
+    #[inline(always)]
+    #[allow(
+        clippy::neg_cmp_op_on_partial_ord,
+        reason = "`!(x > y)` is the NaN-safe form: NaN rejects (robustness.md case 14)"
+    )]
+    fn watertight_body(&self, ray: &Ray, t_max: f64) -> Option<(f64, f64, f64, f64)> {
         let d = ray.dir;
         // Permute so that the ray's major axis becomes z.
         let ad = d.abs();

@@ -4,10 +4,9 @@
 use std::path::Path;
 
 use hecs::{EntityBuilder, World};
-use raystage_core::{
-    Camera, DVec2, DVec3, Light, Name, Occlusion, RenderSettings, SampleMethod, Surface,
-};
+use raystage_core::{Camera, DVec2, DVec3, Name, Occlusion, RenderSettings, SampleMethod};
 use raystage_legacy::{Item, LegacyObject, LegacyScene, ObjectKind, TextureKind};
+use raystage_legacy_shading::{Light, Surface};
 use raystage_shapes::{Mesh, Plane, Polygon, Sphere, Triangle};
 use raystage_textures::{Checker, Image, Solid};
 

@@ -305,7 +305,15 @@ mod tests {
     fn a_version_1_surface_reads_under_its_new_names() {
         let text = "(reflection: 0.5, opacity: 0.9, refraction: 1.5)";
         let mut de = ron::de::Deserializer::from_str(text).unwrap();
-        let s: raystage_core::Surface =
+        // The legacy plugin's `Surface` fields, as the renaming sees them.
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Surface {
+            reflection: f64,
+            transmission: f64,
+            ior: f64,
+        }
+        let s: Surface =
             serde::Deserialize::deserialize(Renaming::new(&mut de, "Surface")).unwrap();
         assert_eq!((s.reflection, s.transmission, s.ior), (0.5, 0.9, 1.5));
     }

@@ -1,8 +1,9 @@
 //! Soft shadows: the legacy adaptive estimate of an area light (15 samples, then more where
 //! they differ), its samples computed in SIMD lanes ([`super::light_lanes`]).
 
+use crate::Light;
 use raystage_core::float::offset_ray_origin;
-use raystage_core::{DVec3, LANES, Light, SurfaceHit};
+use raystage_core::{DVec3, LANES, SurfaceHit};
 
 use super::light_lanes::{LightLanes, LightSetup, light_lanes};
 use super::{SHADOW_T_MAX, SampleState, Shader};

@@ -1,7 +1,7 @@
 //! Which parts of the legacy model a scene uses, decided once per frame, and the plan's
 //! listing of them (`raystage plan`).
 
-use raystage_core::{Light, Surface};
+use crate::{Light, Surface};
 use raystage_engine::PlanInput;
 
 /// Which parts of the model a scene uses; the rest is never executed.

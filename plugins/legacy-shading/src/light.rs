@@ -1,6 +1,6 @@
 //! Lights of the legacy model: points, or cubes sampled for soft shadows.
 
-use glam::DVec3;
+use raystage_core::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// Light component. Lights are never seen, only sampled.
@@ -35,9 +35,9 @@ fn one() -> f64 {
     1.0
 }
 
-impl crate::Validate for Light {
-    fn validate(&self) -> Result<(), crate::Invalid> {
-        use crate::validate::{InField, check_color, check_non_negative, check_point};
+impl raystage_core::Validate for Light {
+    fn validate(&self) -> Result<(), raystage_core::Invalid> {
+        use raystage_core::validate::{InField, check_color, check_non_negative, check_point};
         check_point("light position", self.position).in_field("position")?;
         check_non_negative("light half_size", self.half_size).in_field("half_size")?;
         check_color("light color", self.color).in_field("color")?;

@@ -39,12 +39,12 @@ impl Default for Surface {
     }
 }
 
-impl crate::Validate for Surface {
-    fn validate(&self) -> Result<(), crate::Invalid> {
-        use crate::validate::{InField, check_non_negative, check_positive};
+impl raystage_core::Validate for Surface {
+    fn validate(&self) -> Result<(), raystage_core::Invalid> {
+        use raystage_core::validate::{InField, check_non_negative, check_positive};
         check_non_negative("reflection", self.reflection).in_field("reflection")?;
         if !(0.0..=1.0).contains(&self.transmission) {
-            return Err(crate::Invalid::field(
+            return Err(raystage_core::Invalid::field(
                 "transmission",
                 format!("transmission must be in [0, 1], got {}", self.transmission),
             ));
