@@ -429,7 +429,10 @@ fn ids_are_escaped_and_paths_re_rooted() {
         out_dir: Some(dir.join("src")),
     };
     let ron = convert_str(&text, &dir.join("scene.xml"), &options).unwrap();
-    assert!(ron.contains(r#""Mesh": (path: "../Cargo.toml")"#), "{ron}");
+    assert!(
+        ron.contains(r#""Mesh": (path: "../Cargo.toml", vertex_normals: Angle)"#),
+        "{ron}"
+    );
 }
 
 #[test]
