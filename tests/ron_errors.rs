@@ -193,10 +193,10 @@ fn the_caret_under_a_bad_field_is_under_its_name() {
     let lines: Vec<&str> = err.lines().collect();
     let quoted = lines
         .iter()
-        .position(|l| l.starts_with("5 | "))
+        .position(|l| l.starts_with(" 5 | "))
         .expect("quoted line");
-    let src = &lines[quoted]["5 | ".len()..];
-    let caret = lines[quoted + 1].find('^').expect("caret") - "5 | ".len();
+    let src = &lines[quoted][" 5 | ".len()..];
+    let caret = lines[quoted + 1].find('^').expect("caret") - " 5 | ".len();
     assert_eq!(&src[caret..caret + "radius".len()], "radius", "{err}");
 }
 

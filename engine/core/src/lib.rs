@@ -23,6 +23,7 @@ pub mod sampling;
 pub mod settings;
 pub mod shape;
 pub mod simd;
+pub mod snippet;
 pub mod texture;
 pub mod transform;
 pub mod validate;

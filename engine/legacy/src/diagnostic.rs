@@ -3,9 +3,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Longest excerpt of a source line kept in a [`Diagnostic`], in characters.
-/// Hostile input can have a 10 MB line; we never copy or print more than this.
-pub const MAX_EXCERPT_CHARS: usize = 200;
+pub use raystage_core::snippet::MAX_EXCERPT_CHARS;
+use raystage_core::snippet::{Snippet, excerpt};
 
 /// Longest source token quoted inside a diagnostic *message*, in characters.
 const MAX_QUOTED_CHARS: usize = 40;
@@ -125,35 +124,6 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
     i
 }
 
-/// Cuts a window of at most [`MAX_EXCERPT_CHARS`] around character `col` of `text`.
-fn excerpt(text: &str, col: usize, span: usize) -> (String, (usize, usize)) {
-    // Keep some context to the left of the column, the rest to the right.
-    let skip = if col + span.min(60) < MAX_EXCERPT_CHARS {
-        0
-    } else {
-        col.saturating_sub(60)
-    };
-    let mut out = String::new();
-    if skip > 0 {
-        out.push_str("...");
-    }
-    let prefix = out.chars().count();
-    let mut chars = text.chars().skip(skip);
-    for c in chars.by_ref().take(MAX_EXCERPT_CHARS) {
-        out.push(if c.is_control() { ' ' } else { c });
-    }
-    let cut = chars.next().is_some();
-    let trimmed = out.trim_end().len();
-    out.truncate(trimmed);
-    if cut {
-        out.push_str("...");
-    }
-    let shown = out.chars().count();
-    let hl_start = col - skip + prefix;
-    let hl_len = span.min(shown.saturating_sub(hl_start)).max(1);
-    (out, (hl_start, hl_len))
-}
-
 /// Quotes a source token for a message, shortened so messages stay short.
 pub(crate) fn quote(token: &str) -> String {
     let mut chars = token.chars();
@@ -167,22 +137,19 @@ pub(crate) fn quote(token: &str) -> String {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let number = self.location.line.to_string();
-        let pad = " ".repeat(number.len() + 1);
-        writeln!(f, "{}: {}", self.severity, self.message)?;
-        writeln!(f, "{pad}--> {}", self.location)?;
-        writeln!(f, "{pad} |")?;
-        writeln!(f, " {number} | {}", self.line_text)?;
-        write!(
-            f,
-            "{pad} | {}{}",
-            " ".repeat(self.highlight.0),
-            "^".repeat(self.highlight.1.max(1))
-        )?;
-        if let Some(help) = &self.help {
-            write!(f, "\n{pad} = help: {help}")?;
+        Snippet {
+            severity: match self.severity {
+                Severity::Error => "error",
+                Severity::Warning => "warning",
+            },
+            message: &self.message,
+            location: &self.location,
+            line: self.location.line,
+            line_text: &self.line_text,
+            highlight: self.highlight,
+            help: self.help.as_deref(),
         }
-        Ok(())
+        .fmt(f)
     }
 }
 

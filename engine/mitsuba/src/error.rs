@@ -5,7 +5,7 @@ use std::fmt;
 use std::path::PathBuf;
 
 /// Longest excerpt of a source line quoted in a [`Diagnostic`], in characters.
-const MAX_EXCERPT_CHARS: usize = 160;
+use raystage_core::snippet::{Snippet, excerpt};
 
 /// What kind of problem a [`Diagnostic`] reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,7 +70,8 @@ pub struct Diagnostic {
     pub location: Location,
     /// What is wrong, one line.
     pub message: String,
-    /// The source line (at most [`MAX_EXCERPT_CHARS`] characters of it).
+    /// The source line (at most [`raystage_core::snippet::MAX_EXCERPT_CHARS`] characters of
+    /// it).
     pub line_text: String,
     /// Characters of `line_text` to underline: `(start, len)`.
     pub highlight: (usize, usize),
@@ -80,22 +81,16 @@ pub struct Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let number = self.location.line.to_string();
-        let pad = " ".repeat(number.len() + 1);
-        writeln!(f, "error: {}", self.message)?;
-        writeln!(f, "{pad}--> {}", self.location)?;
-        writeln!(f, "{pad} |")?;
-        writeln!(f, " {number} | {}", self.line_text)?;
-        write!(
-            f,
-            "{pad} | {}{}",
-            " ".repeat(self.highlight.0),
-            "^".repeat(self.highlight.1.max(1))
-        )?;
-        if let Some(help) = &self.help {
-            write!(f, "\n{pad} = help: {help}")?;
+        Snippet {
+            severity: "error",
+            message: &self.message,
+            location: &self.location,
+            line: self.location.line,
+            line_text: &self.line_text,
+            highlight: self.highlight,
+            help: self.help.as_deref(),
         }
-        Ok(())
+        .fmt(f)
     }
 }
 
@@ -171,26 +166,7 @@ impl Source<'_> {
             .chars()
             .count()
             .max(1);
-        // Long lines: start the excerpt a little before the column.
-        let skip = if full.chars().count() <= MAX_EXCERPT_CHARS {
-            0
-        } else {
-            col.saturating_sub(40)
-        };
-        let mut shown: String = full
-            .chars()
-            .skip(skip)
-            .take(MAX_EXCERPT_CHARS)
-            .map(|c| if c.is_control() { ' ' } else { c })
-            .collect();
-        let mut hl_start = col - skip;
-        if skip > 0 {
-            shown.insert_str(0, "...");
-            hl_start += 3;
-        }
-        let hl_len = span
-            .min(shown.chars().count().saturating_sub(hl_start))
-            .max(1);
+        let (shown, highlight) = excerpt(full, col, span);
         MitsubaError::Scene(Box::new(Diagnostic {
             kind,
             location: Location {
@@ -199,8 +175,8 @@ impl Source<'_> {
                 column: u32::try_from(col + 1).unwrap_or(u32::MAX),
             },
             message: message.into(),
-            line_text: shown.trim_end().to_string(),
-            highlight: (hl_start, hl_len),
+            line_text: shown,
+            highlight,
             help,
         }))
     }
@@ -248,7 +224,7 @@ mod tests {
         let MitsubaError::Scene(d) = &e else {
             panic!("{e}")
         };
-        assert!(d.line_text.chars().count() <= MAX_EXCERPT_CHARS + 3);
+        assert!(d.line_text.chars().count() <= raystage_core::snippet::MAX_EXCERPT_CHARS + 6);
         let _ = src
             .error(ErrorKind::Xml, usize::MAX, 10, "m", None)
             .to_string();

@@ -25,7 +25,8 @@ pub fn cli_message(e: &anyhow::Error) -> String {
     }
 }
 
-/// `error` with the source line and a caret under the column, rustc style.
+/// `error` with the source line and a caret under the column, rustc style (the one
+/// rendering every scene format's errors share: [`raystage_core::snippet`]).
 #[must_use]
 pub fn render_scene_error(e: &SceneError, text: &str) -> String {
     match e {
@@ -36,18 +37,20 @@ pub fn render_scene_error(e: &SceneError, text: &str) -> String {
             message,
         } => {
             let src = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
-            let shown: String = src.chars().take(200).collect();
-            let gutter = line.to_string().len();
-            let caret_at = column.saturating_sub(1).min(shown.chars().count());
-            format!(
-                "{message}\n{:gutter$}--> {}:{line}:{column}\n{:gutter$} |\n{line} | {shown}\n{:gutter$} | {}^",
-                "",
-                path.display(),
-                "",
-                "",
-                " ".repeat(caret_at),
-            )
+            let (line_text, highlight) =
+                raystage_core::snippet::excerpt(src, column.saturating_sub(1), 1);
+            let location = format!("{}:{line}:{column}", path.display());
+            raystage_core::snippet::Snippet {
+                severity: "error",
+                message,
+                location: &location,
+                line: u32::try_from(*line).unwrap_or(u32::MAX),
+                line_text: &line_text,
+                highlight,
+                help: None,
+            }
+            .to_string()
         }
-        other => other.to_string(),
+        other => format!("error: {other}"),
     }
 }

@@ -198,8 +198,11 @@ fn read_ron(
     path: &Path,
     text: &str,
 ) -> Result<raystage_engine::scene_file::LoadedScene> {
-    raystage_engine::scene_file::load(text, path, engine.registry())
-        .map_err(|e| anyhow::anyhow!(crate::diagnostics::render_scene_error(&e, text)))
+    raystage_engine::scene_file::load(text, path, engine.registry()).map_err(|e| {
+        anyhow::Error::new(crate::diagnostics::Labelled(
+            crate::diagnostics::render_scene_error(&e, text),
+        ))
+    })
 }
 
 /// Rewrites a RON scene of any version this build reads as the current version, for a file
