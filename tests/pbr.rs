@@ -265,3 +265,27 @@ fn progressive_rendering_and_converge_take_the_path_integrator() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 1 + 2 * 2, "{text}");
 }
+
+/// The plan leaves out the environment map's sampling tables unless the scene has one.
+#[test]
+fn the_plan_builds_envmap_tables_only_for_an_envmap() {
+    let plan_of = |scene: &str| {
+        let o = crate::common::raystage(&["plan", crate::common::scene(scene).to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .find(|l| l.contains("envmap-sampling"))
+            .expect("the stage is listed")
+            .to_string()
+    };
+    let without = plan_of("pbr/cornell-box.xml");
+    assert!(
+        without.contains("skip") && without.contains("no entity has an EnvMap"),
+        "{without}"
+    );
+    let with = plan_of("pbr/envmap.xml");
+    assert!(
+        with.contains(" run ") && with.contains("1 entity with EnvMap"),
+        "{with}"
+    );
+}

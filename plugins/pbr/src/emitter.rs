@@ -115,8 +115,9 @@ pub trait Emitter: Send + Sync + std::fmt::Debug {
     fn pdf(&self, r: &Reference, hit: &EmitterHit) -> f64;
 }
 
-/// What building an emitter may read: the entity's shape (for area emitters), textures.
-pub struct EmitterContext<'a> {
+/// What building an emitter may read: the entity's shape (for area emitters), textures, and
+/// what earlier stages prepared (as far as `pbr-scene` declares it: [`crate::scene::stage`]).
+pub struct EmitterContext<'a, 'r> {
     /// The scene.
     pub world: &'a World,
     /// The emitter's entity.
@@ -127,6 +128,9 @@ pub struct EmitterContext<'a> {
     pub surface: Option<Arc<dyn surface::SurfaceSampler>>,
     /// Decoded images.
     pub textures: &'a mut TextureCache,
+    /// The resources `pbr-scene` reads (an emitter's precomputed tables, such as the
+    /// environment map's sampling tables of `envmap-sampling`).
+    pub resources: &'a raystage_pipeline::StageResources<'r>,
 }
 
 /// An emitter's scene component.
@@ -135,7 +139,7 @@ pub trait EmitterComponent:
 {
     /// The emitter; `Err` says what is wrong (an area emitter on a shape that cannot be
     /// sampled, an image that does not decode).
-    fn build(&self, cx: &mut EmitterContext<'_>) -> Result<Arc<dyn Emitter>, String>;
+    fn build(&self, cx: &mut EmitterContext<'_, '_>) -> Result<Arc<dyn Emitter>, String>;
 }
 
 /// A registered emitter kind.
@@ -152,7 +156,7 @@ pub struct EmitterType {
 }
 
 /// [`EmitterType::build`]: `None` without the component, else the emitter or why not.
-pub type BuildFn = fn(&mut EmitterContext<'_>) -> Option<Result<Arc<dyn Emitter>, String>>;
+pub type BuildFn = fn(&mut EmitterContext<'_, '_>) -> Option<Result<Arc<dyn Emitter>, String>>;
 
 fn present<C: EmitterComponent>(world: &World, e: Entity) -> bool {
     world.get::<&C>(e).is_ok()
@@ -163,7 +167,7 @@ fn count<C: EmitterComponent>(world: &World) -> usize {
 }
 
 fn build_from<C: EmitterComponent>(
-    cx: &mut EmitterContext<'_>,
+    cx: &mut EmitterContext<'_, '_>,
 ) -> Option<Result<Arc<dyn Emitter>, String>> {
     let c = cx.world.get::<&C>(cx.entity).ok()?.clone();
     Some(c.build(cx))

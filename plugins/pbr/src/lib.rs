@@ -4,6 +4,7 @@
 //!
 //! | phase | stage | does |
 //! |---|---|---|
+//! | accelerate | `envmap-sampling` | environment maps decoded, their sampling tables (only with an `EnvMap`) |
 //! | accelerate | `pbr-scene` | every object's BSDF and emitter, the environment ([`scene::PbrScene`]) |
 //! | shade | `path` | path tracing with NEE and MIS ([`path`]) |
 //!
@@ -56,7 +57,9 @@ impl Plugin<Render> for PbrPlugin {
             .register_emitter::<emitter::point::PointEmitter>("PointEmitter")
             .register_emitter::<emitter::constant::ConstantEmitter>("ConstantEmitter")
             .register_emitter::<emitter::envmap::EnvMap>("EnvMap");
-        b.add_stage(scene::stage()).add_stage(path::stage());
+        b.add_stage(emitter::envmap::stage())
+            .add_stage(scene::stage())
+            .add_stage(path::stage());
     }
 }
 

@@ -140,6 +140,7 @@ pub fn stage() -> Stage {
         .needs::<SceneTables>()
         .reads::<SceneSource>()
         .reads::<PlacedMeshes>()
+        .reads::<crate::emitter::envmap::EnvMapTables>()
         .writes::<PbrScene>()
         .details(details)
 }
@@ -319,6 +320,7 @@ fn run(cx: &mut StageContext<'_>) -> Result<(), StageError> {
             object,
             surface,
             textures: &mut textures,
+            resources: &cx.resources,
         };
         let emitter = (kind.build)(&mut ecx)
             .expect("present")

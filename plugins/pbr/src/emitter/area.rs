@@ -39,7 +39,7 @@ pub struct Area {
 }
 
 impl EmitterComponent for AreaEmitter {
-    fn build(&self, cx: &mut EmitterContext<'_>) -> Result<Arc<dyn Emitter>, String> {
+    fn build(&self, cx: &mut EmitterContext<'_, '_>) -> Result<Arc<dyn Emitter>, String> {
         let surface = cx.surface.clone().ok_or(
             "an AreaEmitter needs a shape whose surface can be sampled (Sphere, Mesh, \
              Rectangle, Cube, or a plugin shape that registers a surface sampler)",

@@ -37,7 +37,7 @@ struct Constant {
 }
 
 impl EmitterComponent for ConstantEmitter {
-    fn build(&self, _cx: &mut EmitterContext<'_>) -> Result<Arc<dyn Emitter>, String> {
+    fn build(&self, _cx: &mut EmitterContext<'_, '_>) -> Result<Arc<dyn Emitter>, String> {
         Ok(Arc::new(Constant {
             radiance: self.radiance,
         }))

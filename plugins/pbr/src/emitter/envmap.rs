@@ -109,14 +109,74 @@ impl Validate for EnvMap {
 }
 
 impl EmitterComponent for EnvMap {
-    fn build(&self, cx: &mut EmitterContext<'_>) -> Result<Arc<dyn Emitter>, String> {
-        let image = cached_image(cx.textures, &self.path, false)?;
-        Ok(Arc::new(EnvMapEmitter::new(
+    fn build(&self, cx: &mut EmitterContext<'_, '_>) -> Result<Arc<dyn Emitter>, String> {
+        // The tables `envmap-sampling` built (it runs whenever an EnvMap exists); built here
+        // only for a world whose stages ran without it (an engine without the stage).
+        if let Some(e) = cx
+            .resources
+            .get::<EnvMapTables>()
+            .and_then(|t| t.0.get(&cx.entity))
+        {
+            return Ok(Arc::clone(e) as Arc<dyn Emitter>);
+        }
+        Ok(Arc::new(self.tables(cx.textures)?))
+    }
+}
+
+impl EnvMap {
+    /// The emitter with its sampling tables (decoding the image through `textures`).
+    pub fn tables(
+        &self,
+        textures: &mut crate::texture::TextureCache,
+    ) -> Result<EnvMapEmitter, String> {
+        let image = cached_image(textures, &self.path, false)?;
+        Ok(EnvMapEmitter::new(
             image,
             self.scale,
             rotation_of(&self.to_world)?,
-        )))
+        ))
     }
+}
+
+/// Every environment map's emitter with its sampling tables, by entity (`envmap-sampling`).
+#[derive(Default)]
+pub struct EnvMapTables(pub std::collections::HashMap<hecs::Entity, Arc<EnvMapEmitter>>);
+
+impl raystage_engine::Resource for EnvMapTables {}
+
+/// The `envmap-sampling` stage: decodes each environment map and builds its importance
+/// sampling tables. It runs only for scenes with an `EnvMap` (the plan says so).
+#[must_use]
+pub fn stage() -> raystage_engine::Stage {
+    use raystage_engine::{Phase, SceneSource, SceneTables, Stage, StageExt, With, integrator_is};
+    Stage::world("envmap-sampling", Phase::Accelerate, build_tables)
+        .about("decode each environment map, build its luminance sampling tables")
+        .requires(integrator_is(crate::NAME))
+        .needs::<With<EnvMap>>()
+        .needs::<SceneTables>()
+        .reads::<SceneSource>()
+        .writes::<EnvMapTables>()
+}
+
+fn build_tables(
+    cx: &mut raystage_engine::StageContext<'_>,
+) -> Result<(), raystage_engine::StageError> {
+    let source = cx
+        .resources
+        .get::<raystage_engine::SceneSource>()
+        .cloned()
+        .unwrap_or_default();
+    let mut textures = crate::texture::TextureCache::new(source);
+    let tables = cx.resources.need::<raystage_engine::SceneTables>();
+    let mut out = EnvMapTables::default();
+    for (e, map) in tables.entities_with::<EnvMap>(cx.world) {
+        let emitter = map
+            .tables(&mut textures)
+            .map_err(|m| raystage_engine::StageError::new(format!("EnvMap: {m}")))?;
+        out.0.insert(e, Arc::new(emitter));
+    }
+    cx.resources.insert(out);
+    Ok(())
 }
 
 /// A built environment map.

@@ -39,7 +39,7 @@ struct Point {
 }
 
 impl EmitterComponent for PointEmitter {
-    fn build(&self, _cx: &mut EmitterContext<'_>) -> Result<Arc<dyn Emitter>, String> {
+    fn build(&self, _cx: &mut EmitterContext<'_, '_>) -> Result<Arc<dyn Emitter>, String> {
         Ok(Arc::new(Point {
             position: self.position,
             intensity: self.intensity,
