@@ -16,6 +16,7 @@ pub mod camera;
 pub mod float;
 pub mod hit;
 pub mod name;
+pub mod named_materials;
 pub mod pages;
 pub mod ray;
 pub mod sampler;

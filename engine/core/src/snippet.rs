@@ -11,6 +11,25 @@
 //! ```
 
 use std::fmt;
+use std::path::PathBuf;
+
+/// A position in a source file. `line` and `column` are 1-based; the column counts
+/// characters (not bytes) of the original line.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Location {
+    /// The file, as it was named to the reader (not canonicalised).
+    pub file: PathBuf,
+    /// 1-based line number.
+    pub line: u32,
+    /// 1-based character column.
+    pub column: u32,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file.display(), self.line, self.column)
+    }
+}
 
 /// Longest excerpt of a source line shown, in characters: hostile input can have a 10 MB
 /// line; no more than this is ever copied or printed.

@@ -1,7 +1,7 @@
 //! Diagnostics: positions in source files and rustc-style messages about them.
 
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub use raystage_core::snippet::MAX_EXCERPT_CHARS;
 use raystage_core::snippet::{Snippet, excerpt};
@@ -27,23 +27,7 @@ impl fmt::Display for Severity {
     }
 }
 
-/// A position in a source file. `line` and `column` are 1-based; the column counts
-/// characters (not bytes) of the original line.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub struct Location {
-    /// The file, as it was named to the parser (not canonicalised).
-    pub file: PathBuf,
-    /// 1-based line number.
-    pub line: u32,
-    /// 1-based character column.
-    pub column: u32,
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}", self.file.display(), self.line, self.column)
-    }
-}
+pub use raystage_core::snippet::Location;
 
 /// One message about a source file. `Display` prints it like rustc:
 ///

@@ -35,22 +35,7 @@ pub enum ErrorKind {
     MissingFile,
 }
 
-/// A position in a scene file (1-based line, 1-based character column).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Location {
-    /// The scene file as it was named.
-    pub file: PathBuf,
-    /// 1-based line.
-    pub line: u32,
-    /// 1-based column, in characters.
-    pub column: u32,
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}", self.file.display(), self.line, self.column)
-    }
-}
+pub use raystage_core::snippet::Location;
 
 /// One error in a scene file. `Display` prints it like rustc:
 ///

@@ -14,109 +14,6 @@ pub(crate) const BSDFS: &str =
 /// Texture types the subset reads.
 const TEXTURES: &str = "bitmap, checkerboard";
 
-/// Mitsuba's named conductors (`material`), `none` being a perfect mirror.
-const CONDUCTORS: &[&str] = &[
-    "a-C",
-    "Ag",
-    "Al",
-    "AlAs",
-    "AlAs_palik",
-    "AlSb",
-    "AlSb_palik",
-    "Au",
-    "Be",
-    "Be_palik",
-    "Cr",
-    "CsI",
-    "CsI_palik",
-    "Cu",
-    "Cu_palik",
-    "Cu2O",
-    "Cu2O_palik",
-    "CuO",
-    "CuO_palik",
-    "d-C",
-    "d-C_palik",
-    "Hg",
-    "Hg_palik",
-    "HgTe",
-    "HgTe_palik",
-    "Ir",
-    "Ir_palik",
-    "K",
-    "K_palik",
-    "Li",
-    "Li_palik",
-    "MgO",
-    "MgO_palik",
-    "Mo",
-    "Mo_palik",
-    "Na_palik",
-    "Nb",
-    "Nb_palik",
-    "Ni_palik",
-    "Rh",
-    "Rh_palik",
-    "Se",
-    "Se_palik",
-    "Se-e",
-    "Se-e_palik",
-    "SiC",
-    "SiC_palik",
-    "SnTe",
-    "SnTe_palik",
-    "Ta",
-    "Ta_palik",
-    "Te",
-    "Te_palik",
-    "Te-e",
-    "Te-e_palik",
-    "ThF4",
-    "ThF4_palik",
-    "TiC",
-    "TiC_palik",
-    "TiN",
-    "TiN_palik",
-    "TiO2",
-    "TiO2_palik",
-    "TiO2-e",
-    "TiO2-e_palik",
-    "VC",
-    "VC_palik",
-    "V_palik",
-    "VN",
-    "VN_palik",
-    "W",
-    "none",
-];
-
-/// Mitsuba's named indices of refraction (its documentation's table).
-pub(crate) const IORS: &[(&str, f64)] = &[
-    ("vacuum", 1.0),
-    ("helium", 1.000036),
-    ("hydrogen", 1.000132),
-    ("air", 1.000277),
-    ("carbon dioxide", 1.00045),
-    ("water", 1.3330),
-    ("acetone", 1.36),
-    ("ethanol", 1.361),
-    ("carbon tetrachloride", 1.461),
-    ("glycerol", 1.4729),
-    ("benzene", 1.501),
-    ("silicone oil", 1.52045),
-    ("bromine", 1.661),
-    ("water ice", 1.31),
-    ("fused quartz", 1.458),
-    ("pyrex", 1.470),
-    ("acrylic glass", 1.49),
-    ("polypropylene", 1.49),
-    ("bk7", 1.5046),
-    ("sodium chloride", 1.544),
-    ("amber", 1.55),
-    ("pet", 1.575),
-    ("diamond", 2.419),
-];
-
 /// The components of a BSDF object.
 pub(crate) fn bsdf(cx: &Cx<'_, '_>, obj: &Object<'_>) -> Result<Components, MitsubaError> {
     let mut r = Reader::new(cx.src, obj);
@@ -237,7 +134,15 @@ fn conductor(
     r: &mut Reader<'_, '_>,
     kids: &mut Kids<'_, '_>,
 ) -> Result<Vec<(&'static str, String)>, MitsubaError> {
-    let material = r.choice("material", CONDUCTORS)?;
+    // Mitsuba's named conductors, `none` being a perfect mirror.
+    let names: Vec<&str> = std::iter::once("none")
+        .chain(
+            raystage_core::named_materials::CONDUCTORS
+                .iter()
+                .map(|c| c.0),
+        )
+        .collect();
+    let material = r.choice("material", &names)?;
     let eta = cx.color(r, "eta")?;
     let k = cx.color(r, "k")?;
     let mut f = Vec::new();
@@ -315,10 +220,13 @@ fn ior(
     let v = match &p.value {
         crate::plugin::Value::Float(v) => *v,
         crate::plugin::Value::Int(v) => *v as f64,
-        crate::plugin::Value::Str(s) => match IORS.iter().find(|(n, _)| n == s) {
-            Some((_, v)) => *v,
+        crate::plugin::Value::Str(s) => match raystage_core::named_materials::named_ior(s) {
+            Some(v) => v,
             None => {
-                let names: Vec<&str> = IORS.iter().map(|(n, _)| *n).collect();
+                let names: Vec<&str> = raystage_core::named_materials::NAMED_IORS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect();
                 return Err(r
                     .invalid(p, format!("unknown index of refraction `{s}`"))
                     .with_help(format!("a <float>, or one of: {}", names.join(", "))));

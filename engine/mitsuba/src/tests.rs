@@ -242,7 +242,7 @@ fn material_errors() {
         r#"<bsdf type="conductor"><string name="material" value="Fe"/></bsdf>"#,
         ErrorKind::Unsupported,
         6,
-        "supported: a-C, Ag",
+        "supported: none, Ag, Al",
     );
     fails(
         r#"<bsdf type="diffuse"><rgb name="reflectance" value="1.5, 0, 0"/></bsdf>"#,

@@ -59,38 +59,7 @@ impl Default for Dielectric {
     }
 }
 
-/// Mitsuba's named indices of refraction (for `int_ior="water"` and the like).
-pub const NAMED_IORS: &[(&str, f64)] = &[
-    ("vacuum", 1.0),
-    ("helium", 1.000_036),
-    ("hydrogen", 1.000_132),
-    ("air", 1.000_277),
-    ("carbon dioxide", 1.000_45),
-    ("water", 1.333),
-    ("acetone", 1.36),
-    ("ethanol", 1.361),
-    ("carbon tetrachloride", 1.461),
-    ("glycerol", 1.4729),
-    ("benzene", 1.501),
-    ("silicone oil", 1.520_45),
-    ("bromine", 1.661),
-    ("water ice", 1.31),
-    ("fused quartz", 1.458),
-    ("pyrex", 1.47),
-    ("acrylic glass", 1.49),
-    ("polypropylene", 1.49),
-    ("bk7", 1.5046),
-    ("sodium chloride", 1.544),
-    ("amber", 1.55),
-    ("pet", 1.575),
-    ("diamond", 2.419),
-];
-
-/// The index of refraction of Mitsuba's named material `name` (see [`NAMED_IORS`]).
-#[must_use]
-pub fn named_ior(name: &str) -> Option<f64> {
-    NAMED_IORS.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
-}
+pub use raystage_core::named_materials::{NAMED_IORS, named_ior};
 
 /// `Err` unless `ior` is a finite index > 0.
 pub(crate) fn check_ior(field: &'static str, ior: f64) -> Result<(), Invalid> {
